@@ -1,0 +1,1 @@
+//! Quasi-steady blade-element aerodynamics, the synthetic ground truth (DESIGN §6).

@@ -1,0 +1,1 @@
+//! SVG figures of the report (DESIGN §8).

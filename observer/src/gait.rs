@@ -1,0 +1,1 @@
+//! The flapping gait: joint angle trajectories of the crank phase (DESIGN §6).

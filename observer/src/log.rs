@@ -1,0 +1,1 @@
+//! CSV logs: validated reader and atomic writer (DESIGN §6).

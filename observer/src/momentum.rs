@@ -1,0 +1,1 @@
+//! Generalized-momentum observer (DESIGN §5).

@@ -1,0 +1,1 @@
+//! Independent numeric rigid-body dynamics (spatial RNEA / CRBA) from a parsed model, for verification and interpreted use.

@@ -1,0 +1,1 @@
+//! MLP force regression baseline (DESIGN §7).

@@ -1,0 +1,1 @@
+//! The reproduce study: table, report.json and figures (DESIGN §8).

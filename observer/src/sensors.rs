@@ -1,0 +1,1 @@
+//! Sensor models: load cell and encoders (DESIGN §6).

@@ -1,0 +1,1 @@
+//! Simulator of the tethered rig and of free flight (DESIGN §6).
