@@ -1,1 +1,331 @@
-//! The reproduce study: table, report.json and figures (DESIGN §8).
+//! The reproduce study's scoring and report: RMSE tables, `report.json` (DESIGN §8).
+//!
+//! The orchestration lives in `cli::reproduce`; this module holds what can be tested in
+//! isolation: the error accumulators, the report schema, the printed table, and the
+//! wingbeat windowing of the figures.
+
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The paper's RMSE (N) of the regression, per axis Fx, Fy, Fz.
+pub const PAPER_REGRESSION: [f64; 3] = [0.0401, 0.0696, 0.1155];
+/// The paper's RMSE (N) of the momentum observer, per axis Fx, Fy, Fz.
+pub const PAPER_OBSERVER: [f64; 3] = [0.0467, 0.1059, 0.1322];
+
+/// Estimator names, in table order.
+pub const ESTIMATORS: [&str; 4] = [
+    "observer_loadcell",
+    "observer_joints",
+    "regression_paper",
+    "regression_phase",
+];
+
+/// Pools squared errors over samples (all held-out conditions together) for one target.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ErrorAccumulator {
+    sum_sq_err: [f64; 3],
+    sum_sq_ref: [f64; 3],
+    n: usize,
+}
+
+impl ErrorAccumulator {
+    /// Adds one sample: the estimate and the reference it is scored against.
+    pub fn add(&mut self, estimate: &[f64; 3], reference: &[f64; 3]) {
+        for k in 0..3 {
+            let e = estimate[k] - reference[k];
+            self.sum_sq_err[k] += e * e;
+            self.sum_sq_ref[k] += reference[k] * reference[k];
+        }
+        self.n += 1;
+    }
+
+    /// Number of samples pooled.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True when no sample was added.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Root-mean-square error per axis (N); NaN when empty.
+    pub fn rmse(&self) -> [f64; 3] {
+        let n = self.n as f64;
+        self.sum_sq_err.map(|s| (s / n).sqrt())
+    }
+
+    /// RMSE over the RMS of the reference, per axis.
+    pub fn nrmse(&self) -> [f64; 3] {
+        let mut out = [0.0; 3];
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = (self.sum_sq_err[k] / self.sum_sq_ref[k]).sqrt();
+        }
+        out
+    }
+}
+
+/// Scores of one estimator against both targets.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Scores {
+    /// RMSE (N) against the synthetic truth, Fx Fy Fz.
+    pub rmse_vs_truth: [f64; 3],
+    /// RMSE (N) against the inertia-compensated load-cell measurement.
+    pub rmse_vs_measured: [f64; 3],
+    /// NRMSE against the truth.
+    pub nrmse_vs_truth: [f64; 3],
+    /// NRMSE against the measurement.
+    pub nrmse_vs_measured: [f64; 3],
+    /// Samples scored.
+    pub samples: usize,
+}
+
+impl Scores {
+    /// Scores from the two accumulators of one estimator.
+    pub fn new(vs_truth: &ErrorAccumulator, vs_measured: &ErrorAccumulator) -> Self {
+        Scores {
+            rmse_vs_truth: vs_truth.rmse(),
+            rmse_vs_measured: vs_measured.rmse(),
+            nrmse_vs_truth: vs_truth.nrmse(),
+            nrmse_vs_measured: vs_measured.nrmse(),
+            samples: vs_truth.len(),
+        }
+    }
+}
+
+/// Condition bookkeeping of the study.
+#[derive(Clone, Debug, Serialize)]
+pub struct Conditions {
+    /// Conditions simulated.
+    pub total: usize,
+    /// Conditions the regression was trained on.
+    pub train: usize,
+    /// Held-out conditions every estimator is scored on.
+    pub test: usize,
+    /// Ids of the held-out conditions (as in the manifest).
+    pub test_ids: Vec<usize>,
+}
+
+/// The paper's reported RMSE, for reference.
+#[derive(Clone, Debug, Serialize)]
+pub struct Paper {
+    /// Regression (MLP) RMSE Fx Fy Fz (N).
+    pub regression: [f64; 3],
+    /// Momentum observer RMSE Fx Fy Fz (N).
+    pub observer: [f64; 3],
+}
+
+impl Default for Paper {
+    fn default() -> Self {
+        Paper {
+            regression: PAPER_REGRESSION,
+            observer: PAPER_OBSERVER,
+        }
+    }
+}
+
+/// Wall-clock seconds of each stage.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Timings {
+    /// Simulating the grid and writing logs.
+    pub generate: f64,
+    /// Reading the logs back and running the observer in every mode.
+    pub observe: f64,
+    /// Training both regressions.
+    pub train: f64,
+    /// Scoring and figures.
+    pub evaluate: f64,
+    /// Whole run.
+    pub total: f64,
+}
+
+/// `report.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Model name.
+    pub model: String,
+    /// Condition counts and held-out ids.
+    pub conditions: Conditions,
+    /// Log sample rate (Hz).
+    pub sample_rate_hz: f64,
+    /// Scores per estimator name.
+    pub estimators: BTreeMap<String, Scores>,
+    /// The paper's numbers.
+    pub paper: Paper,
+    /// Stage timings (s).
+    pub timings_s: Timings,
+    /// Figure file names, relative to the report's directory.
+    pub figures: Vec<String>,
+    /// Settings that shaped the numbers (seconds per condition, gain, warm-up, seeds, …).
+    pub settings: BTreeMap<String, serde_json::Value>,
+}
+
+impl Report {
+    /// Writes the report as pretty JSON, atomically (temp file, then rename).
+    pub fn write_atomic(&self, path: &Path) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        write_atomic(path, text.as_bytes())
+    }
+
+    /// The table printed to stdout: RMSE (N) and NRMSE per axis, both targets, paper rows.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "Held-out conditions: {} of {} (train {}), {} Hz logs",
+            self.conditions.test, self.conditions.total, self.conditions.train, self.sample_rate_hz
+        );
+        for (title, pick) in [
+            ("vs_truth (synthetic aerodynamic force)", Target::Truth),
+            (
+                "vs_measured (inertia-compensated load cell, as a real rig provides)",
+                Target::Measured,
+            ),
+        ] {
+            let _ = writeln!(s, "\n{title}");
+            let _ = writeln!(
+                s,
+                "{:<20} {:>9} {:>9} {:>9}   {:>7} {:>7} {:>7}",
+                "estimator", "RMSE Fx", "RMSE Fy", "RMSE Fz", "NRMSE x", "NRMSE y", "NRMSE z"
+            );
+            for name in ESTIMATORS {
+                if let Some(sc) = self.estimators.get(name) {
+                    let (r, n) = match pick {
+                        Target::Truth => (sc.rmse_vs_truth, sc.nrmse_vs_truth),
+                        Target::Measured => (sc.rmse_vs_measured, sc.nrmse_vs_measured),
+                    };
+                    let _ = writeln!(
+                        s,
+                        "{:<20} {:>9.4} {:>9.4} {:>9.4}   {:>6.1}% {:>6.1}% {:>6.1}%",
+                        name,
+                        r[0],
+                        r[1],
+                        r[2],
+                        100.0 * n[0],
+                        100.0 * n[1],
+                        100.0 * n[2]
+                    );
+                }
+            }
+            for (name, r) in [
+                ("paper regression", self.paper.regression),
+                ("paper observer", self.paper.observer),
+            ] {
+                let _ = writeln!(
+                    s,
+                    "{:<20} {:>9.4} {:>9.4} {:>9.4}   {:>7} {:>7} {:>7}",
+                    name, r[0], r[1], r[2], "-", "-", "-"
+                );
+            }
+        }
+        s
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Target {
+    Truth,
+    Measured,
+}
+
+/// Writes bytes to `path` through a temporary sibling file and a rename, so that an
+/// interrupted run never leaves a half-written file behind.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::other(format!("{}: not a file path", path.display())))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// Sample range `[start, end)` covering two consecutive wingbeats that begin at a downstroke
+/// start, at or after crank phase `min_phase`. `phase` is the crank phase of each sample
+/// (rad, unwrapped),
+/// `downstroke_start` the crank phase (rad, in [0, 2π)) at which a downstroke begins.
+pub fn two_wingbeats(
+    phase: &[f64],
+    downstroke_start: f64,
+    min_phase: f64,
+) -> Option<(usize, usize)> {
+    use std::f64::consts::TAU;
+    let first = phase.iter().position(|&p| p >= min_phase)?;
+    let p0 = phase[first];
+    // Next phase ≥ p0 that is congruent to downstroke_start modulo 2π.
+    let k = ((p0 - downstroke_start) / TAU).ceil();
+    let begin = downstroke_start + k * TAU;
+    let start = phase.iter().position(|&p| p >= begin)?;
+    let end = phase.iter().position(|&p| p >= begin + 2.0 * TAU)?;
+    (end > start + 1).then_some((start, end))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn accumulator_rmse_and_nrmse() {
+        let mut a = ErrorAccumulator::default();
+        a.add(&[1.0, 0.0, 2.0], &[0.0, 0.0, 2.0]);
+        a.add(&[-1.0, 1.0, 2.0], &[0.0, 2.0, 2.0]);
+        assert_eq!(a.rmse(), [1.0, (0.5f64).sqrt(), 0.0]);
+        let n = a.nrmse();
+        assert!(n[0].is_infinite());
+        assert!((n[1] - (1.0f64 / 4.0).sqrt()).abs() < 1e-15);
+        assert_eq!(n[2], 0.0);
+    }
+
+    #[test]
+    fn two_wingbeats_starts_at_downstroke() {
+        use std::f64::consts::TAU;
+        let phase: Vec<f64> = (0..10_000).map(|i| i as f64 * 0.005).collect();
+        let (s, e) = two_wingbeats(&phase, 1.0, 3.0).expect("window");
+        assert!((phase[s] - (1.0 + TAU)).abs() < 0.006);
+        assert!((phase[e] - phase[s] - 2.0 * TAU).abs() < 0.006);
+    }
+
+    #[test]
+    fn table_lists_every_estimator_and_the_paper() {
+        let acc = {
+            let mut a = ErrorAccumulator::default();
+            a.add(&[0.1, 0.2, 0.3], &[0.0, 0.1, 0.2]);
+            a
+        };
+        let mut estimators = BTreeMap::new();
+        for e in ESTIMATORS {
+            estimators.insert(e.to_string(), Scores::new(&acc, &acc));
+        }
+        let r = Report {
+            model: "aerobat".into(),
+            conditions: Conditions {
+                total: 80,
+                train: 64,
+                test: 16,
+                test_ids: vec![1, 2],
+            },
+            sample_rate_hz: 7000.0,
+            estimators,
+            paper: Paper::default(),
+            timings_s: Timings::default(),
+            figures: vec![],
+            settings: BTreeMap::new(),
+        };
+        let t = r.table();
+        for e in ESTIMATORS {
+            assert_eq!(t.matches(e).count(), 2, "{e} in both target tables");
+        }
+        assert!(t.contains("0.0401") && t.contains("0.1322"));
+    }
+}
