@@ -1,8 +1,213 @@
 //! Build-time generator: a rigid-body model file in, checked and optimized Rust dynamics out.
 //!
-//! Pipeline (one module per stage): [`model`] parse and validate → kinematic tree →
-//! symbolic trace → optimize → check → emit.
+//! Pipeline (one module per stage): [`model`] parse and validate → [`tree`] kinematic tree →
+//! [`expr`] expression DAG ← [`trace`] symbolic trace of DESIGN §4 → [`optimize`] CSE and
+//! dead-code removal → [`check`] identities at random states → [`emit`] Rust source.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod check;
+pub mod emit;
+pub mod expr;
 pub mod model;
+pub mod optimize;
+pub mod trace;
+pub mod tree;
+
+use serde::Serialize;
+use std::fmt;
+use std::time::Instant;
+
+/// Version of the generator, written into every generated file.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Seed of the checker's random states (fixed, so that builds are reproducible).
+pub const CHECK_SEED: u64 = 0x00AE_40BA_7000_0001;
+
+/// Result of a successful generation.
+#[derive(Clone, Debug)]
+pub struct Generated {
+    /// Formatted Rust source of the model's module (to be `include!`d inside a `mod`).
+    pub source: String,
+    /// What was generated and how it was checked.
+    pub report: Report,
+}
+
+/// Operation counts of one generated function.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FunctionReport {
+    /// Function name (`mass_matrix`, `coriolis_matrix`, `gravity`, `momentum`,
+    /// `observer_vector`, `bias`).
+    pub name: String,
+    /// Emitted operations.
+    pub ops: optimize::OpCounts,
+    /// Number of `let` temporaries.
+    pub lets: usize,
+}
+
+/// Report of one generation (serializable; field names are stable).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// Generator version.
+    pub generator_version: String,
+    /// Model name.
+    pub model: String,
+    /// True for a floating base.
+    pub floating: bool,
+    /// Joint coordinates.
+    pub nj: usize,
+    /// Generalized velocities.
+    pub nv: usize,
+    /// Bodies in the tree.
+    pub bodies: usize,
+    /// Nodes in the expression DAG after tracing (all functions).
+    pub dag_nodes: usize,
+    /// Per-function operation counts, in the order above.
+    pub functions: Vec<FunctionReport>,
+    /// adds + muls + negs of mass_matrix, coriolis_matrix and gravity together.
+    pub ops_mcg: usize,
+    /// adds + muls + negs of momentum and observer_vector together.
+    pub ops_observer: usize,
+    /// Wall time of the whole generation (ms).
+    pub generation_ms: f64,
+    /// Wall time of tracing (ms).
+    pub trace_ms: f64,
+    /// Wall time of the identity checks (ms).
+    pub check_ms: f64,
+    /// Wall time of scheduling, emission, parsing and formatting (ms).
+    pub emit_ms: f64,
+    /// Worst residuals of the identity checks.
+    pub check: check::Residuals,
+    /// Warnings from model validation.
+    pub warnings: Vec<String>,
+}
+
+/// Why generation failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Error {
+    /// The model file was rejected.
+    Model(model::ModelError),
+    /// An identity check failed; nothing may be written.
+    Check(check::CheckError),
+    /// Emission failed (for example the code did not parse).
+    Emit(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Model(e) => write!(f, "{e}"),
+            Error::Check(e) => write!(f, "{e}"),
+            Error::Emit(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+impl From<model::ModelError> for Error {
+    fn from(e: model::ModelError) -> Self {
+        Error::Model(e)
+    }
+}
+
+/// Names and doc lines of the six emitted functions, in emission order.
+pub const FUNCTIONS: [(&str, &str); 6] = [
+    (
+        "mass_matrix",
+        " Mass matrix M(q) (symmetric; upper triangle computed, mirrored).",
+    ),
+    (
+        "coriolis_matrix",
+        " Coriolis matrix C(q, v), with Ṁ = C + Cᵀ.",
+    ),
+    ("gravity", " Generalized gravity G(q)."),
+    (
+        "momentum",
+        " Generalized momentum M(q) v, computed without forming M.",
+    ),
+    (
+        "observer_vector",
+        " Observer drift term Cᵀ(q, v) v − G(q), computed without forming C.",
+    ),
+    (
+        "bias",
+        " Bias forces C(q, v) v + G(q), computed without forming C.",
+    ),
+];
+
+/// Traces, checks and emits one validated model.
+pub fn generate(model: &model::Model) -> Result<Generated, Error> {
+    let t0 = Instant::now();
+    let traced = trace::trace(model);
+    let trace_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let t1 = Instant::now();
+    let residuals = check::check(&model.name, &traced, check::DEFAULT_STATES, CHECK_SEED)
+        .map_err(Error::Check)?;
+    let check_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let t2 = Instant::now();
+    let flat = |m: &Vec<Vec<expr::Id>>| -> Vec<expr::Id> { m.iter().flatten().copied().collect() };
+    let roots: [Vec<expr::Id>; 6] = [
+        flat(&traced.mass),
+        flat(&traced.coriolis),
+        traced.gravity.clone(),
+        traced.momentum.clone(),
+        traced.observer_vector.clone(),
+        traced.bias.clone(),
+    ];
+    let programs: Vec<optimize::Program> = roots
+        .iter()
+        .map(|r| optimize::schedule(&traced.arena, r))
+        .collect();
+    let specs: Vec<emit::FunctionSpec<'_>> = FUNCTIONS
+        .iter()
+        .zip(&programs)
+        .enumerate()
+        .map(|(k, ((name, doc), program))| emit::FunctionSpec {
+            name,
+            doc,
+            program,
+            matrix: k < 2,
+            takes_v: k == 1 || k >= 3,
+        })
+        .collect();
+    let source = emit::emit_module(model, &traced, &specs, VERSION).map_err(Error::Emit)?;
+    let emit_ms = t2.elapsed().as_secs_f64() * 1e3;
+    let functions: Vec<FunctionReport> = specs
+        .iter()
+        .map(|s| FunctionReport {
+            name: s.name.to_string(),
+            ops: s.program.counts,
+            lets: s.program.lets.len(),
+        })
+        .collect();
+    let ops_mcg = functions[..3].iter().map(|f| f.ops.total()).sum();
+    let ops_observer = functions[3..5].iter().map(|f| f.ops.total()).sum();
+    Ok(Generated {
+        source,
+        report: Report {
+            generator_version: VERSION.to_string(),
+            model: model.name.clone(),
+            floating: traced.floating,
+            nj: traced.nj,
+            nv: traced.nv,
+            bodies: model.bodies.len(),
+            dag_nodes: traced.arena.len(),
+            functions,
+            ops_mcg,
+            ops_observer,
+            generation_ms: t0.elapsed().as_secs_f64() * 1e3,
+            trace_ms,
+            check_ms,
+            emit_ms,
+            check: residuals,
+            warnings: model.warnings.clone(),
+        },
+    })
+}
+
+/// Loads, validates and generates a model file.
+pub fn generate_file(path: &std::path::Path) -> Result<Generated, Error> {
+    let m = model::load(path)?;
+    generate(&m)
+}

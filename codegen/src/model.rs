@@ -289,7 +289,10 @@ impl Parser<'_> {
             return Err(self.err(
                 "coordinates",
                 "coordinates",
-                format!("coordinate '{}' is not the name of any joint", coordinates[i]),
+                format!(
+                    "coordinate '{}' is not the name of any joint",
+                    coordinates[i]
+                ),
             ));
         }
         Ok(Model {
@@ -329,7 +332,11 @@ impl Parser<'_> {
             Some(_) => return Err(self.err(&loc, "parent", "must be a body name")),
         };
         if root && parent.is_some() {
-            return Err(self.err(&loc, "parent", "the first body is the root and has no parent"));
+            return Err(self.err(
+                &loc,
+                "parent",
+                "the first body is the root and has no parent",
+            ));
         }
         if !root && parent.is_none() {
             return Err(self.err(
@@ -495,10 +502,7 @@ impl Parser<'_> {
                 if placed[i] {
                     continue;
                 }
-                if let Some(p) = out
-                    .iter()
-                    .position(|o| Some(&o.name) == b.parent.as_ref())
-                {
+                if let Some(p) = out.iter().position(|o| Some(&o.name) == b.parent.as_ref()) {
                     let mut body = b.body.clone();
                     body.parent = Some(p);
                     out.push(body);
@@ -570,7 +574,12 @@ impl Parser<'_> {
         }
     }
 
-    fn vec3(&self, obj: &Map<String, Value>, loc: &str, field: &str) -> Result<[f64; 3], ModelError> {
+    fn vec3(
+        &self,
+        obj: &Map<String, Value>,
+        loc: &str,
+        field: &str,
+    ) -> Result<[f64; 3], ModelError> {
         let arr = obj
             .get(field)
             .ok_or_else(|| self.err(loc, field, "missing"))?
@@ -657,8 +666,11 @@ mod tests {
     use super::*;
 
     fn aerobat() -> String {
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/aerobat.json"))
-            .expect("the shipped model exists")
+        std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../models/aerobat.json"
+        ))
+        .expect("the shipped model exists")
     }
 
     #[test]
@@ -675,6 +687,8 @@ mod tests {
         let p = principal_moments(&[[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 5.0]]);
         let mut s = p;
         s.sort_by(f64::total_cmp);
-        assert!((s[0] - 1.0).abs() < 1e-12 && (s[1] - 3.0).abs() < 1e-12 && (s[2] - 5.0).abs() < 1e-12);
+        assert!(
+            (s[0] - 1.0).abs() < 1e-12 && (s[1] - 3.0).abs() < 1e-12 && (s[2] - 5.0).abs() < 1e-12
+        );
     }
 }

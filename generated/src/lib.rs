@@ -52,3 +52,98 @@ pub trait Dynamics<const NV: usize> {
     /// Bias forces C(q, v) v + G(q).
     fn bias(q: &Self::Config, v: &SVector<f64, NV>) -> SVector<f64, NV>;
 }
+
+/// One model in the runtime registry: plain function pointers over flat slices.
+///
+/// `q` layout: floating → `[R_B row-major (9), p_B (3), θ (nj)]`; fixed → `θ`.
+/// `v` has `nv` entries. Matrix outputs are row-major (`nv * nv`), vectors `nv`.
+/// On a wrong slice length a function writes nothing and returns false (it never panics).
+#[derive(Clone, Copy, Debug)]
+pub struct ModelEntry {
+    /// Model name, as in its file.
+    pub name: &'static str,
+    /// True for a floating base.
+    pub floating: bool,
+    /// Number of joint coordinates.
+    pub nj: usize,
+    /// Number of generalized velocities.
+    pub nv: usize,
+    /// Joint coordinate names, in the order of θ.
+    pub coordinates: &'static [&'static str],
+    /// q layout: floating → [R_B row-major (9), p_B (3), θ (nj)]; fixed → θ. Outputs row-major.
+    /// Wrong slice lengths: the function writes nothing and returns false (never panics).
+    pub mass_matrix: fn(q: &[f64], out: &mut [f64]) -> bool,
+    /// C(q, v), row-major.
+    pub coriolis_matrix: fn(q: &[f64], v: &[f64], out: &mut [f64]) -> bool,
+    /// G(q).
+    pub gravity: fn(q: &[f64], out: &mut [f64]) -> bool,
+    /// M(q) v.
+    pub momentum: fn(q: &[f64], v: &[f64], out: &mut [f64]) -> bool,
+    /// Cᵀ(q, v) v − G(q).
+    pub observer_vector: fn(q: &[f64], v: &[f64], out: &mut [f64]) -> bool,
+    /// C(q, v) v + G(q).
+    pub bias: fn(q: &[f64], v: &[f64], out: &mut [f64]) -> bool,
+}
+
+impl ModelEntry {
+    /// Length of the flat configuration slice `q`.
+    pub fn nq(&self) -> usize {
+        if self.floating { 12 + self.nj } else { self.nj }
+    }
+}
+
+include!(concat!(env!("OUT_DIR"), "/models.rs"));
+
+/// Every compiled model, in file-name order.
+pub fn models() -> &'static [ModelEntry] {
+    &MODELS
+}
+
+/// The compiled model with this name.
+pub fn model(name: &str) -> Option<&'static ModelEntry> {
+    MODELS.iter().find(|m| m.name == name)
+}
+
+/// `(sin x, cos x)`: std's fused `sin_cos`, or libm without std.
+#[doc(hidden)]
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    #[cfg(feature = "std")]
+    {
+        x.sin_cos()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sincos(x)
+    }
+}
+
+/// Writes a matrix row-major into `out` (length already checked by the caller).
+#[doc(hidden)]
+pub fn write_matrix<const R: usize, const C: usize>(
+    m: &SMatrix<f64, R, C>,
+    out: &mut [f64],
+) -> bool {
+    if out.len() != R * C {
+        return false;
+    }
+    for (k, o) in out.iter_mut().enumerate() {
+        // k < R * C, so the row and column are in range.
+        if let Some(x) = m.get((k / C.max(1), k % C.max(1))) {
+            *o = *x;
+        }
+    }
+    true
+}
+
+/// Writes a vector into `out` (length already checked by the caller).
+#[doc(hidden)]
+pub fn write_vector<const N: usize>(v: &SVector<f64, N>, out: &mut [f64]) -> bool {
+    if out.len() != N {
+        return false;
+    }
+    for (o, x) in out.iter_mut().zip(v.iter()) {
+        *o = *x;
+    }
+    true
+}

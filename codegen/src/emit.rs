@@ -1,0 +1,417 @@
+//! Stage 7: emit Rust source with quote/proc-macro2, parse it back with syn,
+//! and format it with prettyplease.
+//!
+//! The emitted text is meant to be `include!`d inside a `mod` of the
+//! `generated` crate (so it has no inner attributes) and refers to
+//! `crate::{nalgebra, Dynamics, FloatingConfig, FixedConfig, ModelEntry, sin_cos}`
+//! and the crate's slice helpers.
+
+use crate::expr::{Arena, Id, Node};
+use crate::model::Model;
+use crate::optimize::{OpCounts, Program};
+use crate::trace::{Traced, VarKind};
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::HashMap;
+
+/// One function to emit: name, doc line, programs' roots layout.
+pub struct FunctionSpec<'a> {
+    /// Function name.
+    pub name: &'static str,
+    /// Doc comment (first line).
+    pub doc: &'static str,
+    /// Scheduled code.
+    pub program: &'a Program,
+    /// Output shape: matrix (nv×nv, row-major roots) or vector (nv roots).
+    pub matrix: bool,
+    /// Whether the function takes the velocity argument.
+    pub takes_v: bool,
+}
+
+fn var_ident(kind: VarKind) -> Ident {
+    match kind {
+        VarKind::Rot(i, j) => format_ident!("r{}{}", i, j),
+        VarKind::Pos(i) => format_ident!("p{}", i),
+        VarKind::Theta(c) => format_ident!("th{}", c),
+        VarKind::Vel(i) => format_ident!("v{}", i),
+    }
+}
+
+fn lit_f64(x: f64) -> Result<Literal, String> {
+    if !x.is_finite() {
+        return Err(format!("non-finite constant {x} in generated code"));
+    }
+    // `{:?}` prints the shortest text that round-trips; it always carries a '.' or 'e'.
+    let s = format!("{x:?}");
+    s.parse::<Literal>()
+        .map_err(|e| format!("cannot form literal {s}: {e}"))
+}
+
+/// Names of the module-level constants (`K0`, `K1`, …) of every constant node any function uses.
+pub fn constant_table(
+    arena: &Arena,
+    programs: &[&Program],
+) -> Result<(HashMap<Id, Ident>, TokenStream), String> {
+    let mut ids: Vec<Id> = programs
+        .iter()
+        .flat_map(|p| p.consts.iter().copied())
+        .collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let mut names = HashMap::new();
+    let mut items = Vec::new();
+    let mut k = 0usize;
+    for id in ids {
+        let x = arena.as_const(id).unwrap_or(0.0);
+        if x == 0.0 {
+            continue; // written as 0.0 inline
+        }
+        let name = format_ident!("K{}", k);
+        k += 1;
+        let lit = lit_f64(x.abs())?;
+        let value = if x < 0.0 { quote!(-#lit) } else { quote!(#lit) };
+        items.push(quote! { const #name: f64 = #value; });
+        names.insert(id, name);
+    }
+    Ok((names, quote! { #(#items)* }))
+}
+
+/// The body statements and output expressions of one function.
+fn function_body(
+    t: &Traced,
+    spec: &FunctionSpec<'_>,
+    consts: &HashMap<Id, Ident>,
+) -> Result<TokenStream, String> {
+    let arena = &t.arena;
+    let p = spec.program;
+    let mut names: HashMap<Id, TokenStream> = HashMap::new();
+    for (&id, name) in consts {
+        names.insert(id, quote!(#name));
+    }
+    let mut stmts = Vec::new();
+    let floating = t.floating;
+    for &k in &p.vars {
+        let kind = t.vars[k as usize];
+        let ident = var_ident(kind);
+        let access = match kind {
+            VarKind::Rot(i, j) => {
+                let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+                quote!(q.rotation.data.0[#j][#i])
+            }
+            VarKind::Pos(i) => {
+                let i = Literal::usize_unsuffixed(i);
+                quote!(q.position.data.0[0][#i])
+            }
+            VarKind::Theta(c) => {
+                let c = Literal::usize_unsuffixed(c);
+                quote!(q.joints.data.0[0][#c])
+            }
+            VarKind::Vel(i) => {
+                let i = Literal::usize_unsuffixed(i);
+                quote!(v.data.0[0][#i])
+            }
+        };
+        stmts.push(quote! { let #ident = #access; });
+        names.insert(arena.var_id(k), quote!(#ident));
+    }
+    let _ = floating;
+    for &k in &p.trig_vars {
+        let th = var_ident(t.vars[k as usize]);
+        let (s, c) = (format_ident!("s{}", k), format_ident!("c{}", k));
+        stmts.push(quote! { let (#s, #c) = crate::sin_cos(#th); });
+    }
+    for (id, node) in arena.nodes().iter().enumerate() {
+        match *node {
+            Node::Sin(k) => {
+                let s = format_ident!("s{}", k);
+                names.insert(id as Id, quote!(#s));
+            }
+            Node::Cos(k) => {
+                let c = format_ident!("c{}", k);
+                names.insert(id as Id, quote!(#c));
+            }
+            _ => {}
+        }
+    }
+    let zero = quote!(0.0);
+    let name_of = |names: &HashMap<Id, TokenStream>, id: Id| -> Result<TokenStream, String> {
+        if arena.as_const(id) == Some(0.0) {
+            return Ok(zero.clone());
+        }
+        names
+            .get(&id)
+            .cloned()
+            .ok_or_else(|| format!("internal: node {id} used before definition"))
+    };
+    for (n, &id) in p.lets.iter().enumerate() {
+        let tmp = format_ident!("t{}", n);
+        let rhs = match arena.node(id) {
+            Node::Add(a, b) => {
+                let folded = |x: Id| match arena.node(x) {
+                    Node::Neg(y) if p.folded_neg[x as usize] => Some(y),
+                    _ => None,
+                };
+                if let Some(y) = folded(b) {
+                    let (a, y) = (name_of(&names, a)?, name_of(&names, y)?);
+                    quote!(#a - #y)
+                } else if let Some(y) = folded(a) {
+                    let (b, y) = (name_of(&names, b)?, name_of(&names, y)?);
+                    quote!(#b - #y)
+                } else {
+                    let (a, b) = (name_of(&names, a)?, name_of(&names, b)?);
+                    quote!(#a + #b)
+                }
+            }
+            Node::Mul(a, b) => {
+                let (a, b) = (name_of(&names, a)?, name_of(&names, b)?);
+                quote!(#a * #b)
+            }
+            Node::Neg(a) => {
+                let a = name_of(&names, a)?;
+                quote!(-#a)
+            }
+            other => return Err(format!("internal: unexpected scheduled node {other:?}")),
+        };
+        stmts.push(quote! { let #tmp = #rhs; });
+        names.insert(id, quote!(#tmp));
+    }
+    // A root that is a folded negation is emitted inline as `-x`.
+    let root = |id: Id| -> Result<TokenStream, String> {
+        if let Node::Neg(y) = arena.node(id) {
+            if p.folded_neg[id as usize] {
+                let y = name_of(&names, y)?;
+                return Ok(quote!(-#y));
+            }
+        }
+        name_of(&names, id)
+    };
+    let nv = t.nv;
+    let ret = if spec.matrix {
+        let mut cols = Vec::with_capacity(nv);
+        for c in 0..nv {
+            let entries: Vec<TokenStream> = (0..nv)
+                .map(|r| root(p.roots[r * nv + c]))
+                .collect::<Result<_, _>>()?;
+            cols.push(quote!([#(#entries),*]));
+        }
+        quote!(SMatrix::from_array_storage(ArrayStorage([#(#cols),*])))
+    } else {
+        let entries: Vec<TokenStream> =
+            p.roots.iter().map(|&r| root(r)).collect::<Result<_, _>>()?;
+        quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]])))
+    };
+    Ok(quote! { #(#stmts)* #ret })
+}
+
+fn counts_doc(c: &OpCounts) -> String {
+    format!(
+        " Operations: {} adds, {} muls, {} negs, {} sin_cos.",
+        c.adds, c.muls, c.negs, c.trig
+    )
+}
+
+/// Emits the module source of one model. `functions` are the six entry points in order.
+pub fn emit_module(
+    model: &Model,
+    t: &Traced,
+    functions: &[FunctionSpec<'_>],
+    version: &str,
+) -> Result<String, String> {
+    let programs: Vec<&Program> = functions.iter().map(|f| f.program).collect();
+    let (consts, const_items) = constant_table(&t.arena, &programs)?;
+    let nj = Literal::usize_unsuffixed(t.nj);
+    let nv = Literal::usize_unsuffixed(t.nv);
+    let nq_val = if t.floating { 12 + t.nj } else { t.nj };
+    let nq = Literal::usize_unsuffixed(nq_val);
+    let name = &model.name;
+    let coords = &model.coordinates;
+    let floating = t.floating;
+    let gravity = lit_f64(model.gravity)?;
+    let total_mass = lit_f64(model.total_mass())?;
+    let config_ty = if floating {
+        quote!(crate::FloatingConfig<NJ>)
+    } else {
+        quote!(crate::FixedConfig<NJ>)
+    };
+    let mut fns = Vec::new();
+    for f in functions {
+        let body = function_body(t, f, &consts)?;
+        let ident = format_ident!("{}", f.name);
+        let doc1 = f.doc;
+        let doc2 = counts_doc(&f.program.counts);
+        let ret = if f.matrix {
+            quote!(SMatrix<f64, NV, NV>)
+        } else {
+            quote!(SVector<f64, NV>)
+        };
+        let args = if f.takes_v {
+            quote!(q: &Config, v: &SVector<f64, NV>)
+        } else {
+            quote!(q: &Config)
+        };
+        let allow_unused = if f.takes_v {
+            quote!(let _ = (q, v);)
+        } else {
+            quote!(let _ = q;)
+        };
+        fns.push(quote! {
+            #[doc = #doc1]
+            #[doc = ""]
+            #[doc = #doc2]
+            #[inline]
+            pub fn #ident(#args) -> #ret {
+                #allow_unused
+                #body
+            }
+        });
+    }
+    // Slice adapters for the runtime registry.
+    let q_idx: Vec<Literal> = (0..nq_val).map(Literal::usize_unsuffixed).collect();
+    let config_from = if floating {
+        let r = &q_idx[0..9];
+        let p = &q_idx[9..12];
+        let th = &q_idx[12..];
+        quote! {
+            Some(crate::FloatingConfig {
+                rotation: crate::nalgebra::Matrix3::new(#(q[#r]),*),
+                position: crate::nalgebra::Vector3::new(#(q[#p]),*),
+                joints: SVector::from_array_storage(ArrayStorage([[#(q[#th]),*]])),
+            })
+        }
+    } else {
+        quote! {
+            Some(crate::FixedConfig {
+                joints: SVector::from_array_storage(ArrayStorage([[#(q[#q_idx]),*]])),
+            })
+        }
+    };
+    let v_idx: Vec<Literal> = (0..t.nv).map(Literal::usize_unsuffixed).collect();
+    let doc_mod_const = format!(" Model name, as in its file: `{name}`.");
+    let tokens = quote! {
+        use crate::nalgebra::{ArrayStorage, SMatrix, SVector};
+
+        #[doc = #doc_mod_const]
+        pub const NAME: &str = #name;
+        /// Number of joint coordinates.
+        pub const NJ: usize = #nj;
+        /// Number of generalized velocities.
+        pub const NV: usize = #nv;
+        /// Length of the flat configuration slice of the registry (`[R_B row-major, p_B, θ]` or `θ`).
+        pub const NQ: usize = #nq;
+        /// True for a floating base.
+        pub const FLOATING: bool = #floating;
+        /// Joint coordinate names, in the order of θ.
+        pub const COORDINATES: [&str; NJ] = [#(#coords),*];
+        /// Gravity magnitude (m/s²) along −e3 of the world.
+        pub const GRAVITY: f64 = #gravity;
+        /// Total mass of the tree (kg).
+        pub const TOTAL_MASS: f64 = #total_mass;
+        /// Configuration type of this model.
+        pub type Config = #config_ty;
+
+        #const_items
+
+        #(#fns)*
+
+        /// The model as a type, for code generic over [`crate::Dynamics`].
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+        pub struct Model;
+
+        impl crate::Dynamics<NV> for Model {
+            type Config = Config;
+            const NAME: &'static str = NAME;
+            const COORDINATES: &'static [&'static str] = &COORDINATES;
+            const FLOATING: bool = FLOATING;
+            fn mass_matrix(q: &Config) -> SMatrix<f64, NV, NV> { mass_matrix(q) }
+            fn coriolis_matrix(q: &Config, v: &SVector<f64, NV>) -> SMatrix<f64, NV, NV> { coriolis_matrix(q, v) }
+            fn gravity(q: &Config) -> SVector<f64, NV> { gravity(q) }
+            fn momentum(q: &Config, v: &SVector<f64, NV>) -> SVector<f64, NV> { momentum(q, v) }
+            fn observer_vector(q: &Config, v: &SVector<f64, NV>) -> SVector<f64, NV> { observer_vector(q, v) }
+            fn bias(q: &Config, v: &SVector<f64, NV>) -> SVector<f64, NV> { bias(q, v) }
+        }
+
+        /// Builds a [`Config`] from the registry's flat layout; None on a wrong length.
+        pub fn config_from_slice(q: &[f64]) -> Option<Config> {
+            let q: &[f64; NQ] = q.try_into().ok()?;
+            #config_from
+        }
+
+        /// Builds a velocity vector from a slice; None on a wrong length.
+        pub fn velocity_from_slice(v: &[f64]) -> Option<SVector<f64, NV>> {
+            let v: &[f64; NV] = v.try_into().ok()?;
+            Some(SVector::from_array_storage(ArrayStorage([[#(v[#v_idx]),*]])))
+        }
+
+        fn slice_mass_matrix(q: &[f64], out: &mut [f64]) -> bool {
+            match config_from_slice(q) {
+                Some(c) if out.len() == NV * NV => crate::write_matrix(&mass_matrix(&c), out),
+                _ => false,
+            }
+        }
+        fn slice_coriolis_matrix(q: &[f64], v: &[f64], out: &mut [f64]) -> bool {
+            match (config_from_slice(q), velocity_from_slice(v)) {
+                (Some(c), Some(v)) if out.len() == NV * NV => crate::write_matrix(&coriolis_matrix(&c, &v), out),
+                _ => false,
+            }
+        }
+        fn slice_gravity(q: &[f64], out: &mut [f64]) -> bool {
+            match config_from_slice(q) {
+                Some(c) if out.len() == NV => crate::write_vector(&gravity(&c), out),
+                _ => false,
+            }
+        }
+        fn slice_momentum(q: &[f64], v: &[f64], out: &mut [f64]) -> bool {
+            match (config_from_slice(q), velocity_from_slice(v)) {
+                (Some(c), Some(v)) if out.len() == NV => crate::write_vector(&momentum(&c, &v), out),
+                _ => false,
+            }
+        }
+        fn slice_observer_vector(q: &[f64], v: &[f64], out: &mut [f64]) -> bool {
+            match (config_from_slice(q), velocity_from_slice(v)) {
+                (Some(c), Some(v)) if out.len() == NV => crate::write_vector(&observer_vector(&c, &v), out),
+                _ => false,
+            }
+        }
+        fn slice_bias(q: &[f64], v: &[f64], out: &mut [f64]) -> bool {
+            match (config_from_slice(q), velocity_from_slice(v)) {
+                (Some(c), Some(v)) if out.len() == NV => crate::write_vector(&bias(&c, &v), out),
+                _ => false,
+            }
+        }
+
+        /// This model's entry in the runtime registry ([`crate::models`]).
+        pub const ENTRY: crate::ModelEntry = crate::ModelEntry {
+            name: NAME,
+            floating: FLOATING,
+            nj: NJ,
+            nv: NV,
+            coordinates: &COORDINATES,
+            mass_matrix: slice_mass_matrix,
+            coriolis_matrix: slice_coriolis_matrix,
+            gravity: slice_gravity,
+            momentum: slice_momentum,
+            observer_vector: slice_observer_vector,
+            bias: slice_bias,
+        };
+    };
+    let file: syn::File = syn::parse2(tokens)
+        .map_err(|e| format!("generated code for model '{name}' does not parse: {e}"))?;
+    let body = prettyplease::unparse(&file);
+    let mut header = String::new();
+    header.push_str(&format!(
+        "// Generated by codegen {version} from model '{name}' ({} base, nj = {}, nv = {}). Do not edit.\n",
+        if floating { "floating" } else { "fixed" },
+        t.nj,
+        t.nv
+    ));
+    header.push_str("// Operation counts per function (adds, muls, negs, sin_cos):\n");
+    for f in functions {
+        let c = f.program.counts;
+        header.push_str(&format!(
+            "//   {:<16} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos\n",
+            f.name, c.adds, c.muls, c.negs, c.trig
+        ));
+    }
+    header.push('\n');
+    Ok(header + &body)
+}

@@ -1,0 +1,566 @@
+//! Stage 4: trace the equations of motion of DESIGN §4 with symbolic scalars.
+//!
+//! The code below is an ordinary numeric algorithm (forward kinematics, body
+//! Jacobians, the sums M = Σ m JᵀJ + WᵀIW, C = Σ m JᵀJ̇ + Wᵀ(IẆ − S(Iω)W),
+//! G = Σ m g Jᵀe3) executed on expression ids instead of numbers. The model's
+//! constants fold away in the [`Arena`] constructors.
+//!
+//! Frames. Everything per body is computed in the root (base) frame, with the
+//! base's linear velocity taken in body coordinates, `u = R_Bᵀ ṗ_B`
+//! ("primed" velocities `v' = [ω_B, u, θ̇] = Tᵀ v`, `T = diag(I, R_B, I)`).
+//! The primed Jacobians do not contain R_B at all: with `J_F = R_B Ĵ_F`,
+//! `JᵀJ = ĴᵀĴ` and `JᵀJ̇ = Ĵᵀ(S(ω_B)Ĵ + dĴ/dt)`, so
+//! `M = T M' Tᵀ`, `C = T C' Tᵀ` and `G = T G'` (gravity direction in the body
+//! frame `γ = R_Bᵀ e3`, the third row of R_B). R_B therefore enters only
+//! through one final rotation of the ṗ rows and columns. The two places where
+//! the world-frame formula is R_B-free outright use it directly:
+//! `M_ṗṗ = Σ m I₃` and `G_ṗ = Σ m g e3` (that is where `R_B R_Bᵀ = I` is used).
+
+use crate::expr::{Arena, Id, ONE, ZERO};
+use crate::model::Model;
+use crate::tree::Tree;
+use std::collections::HashMap;
+
+/// What an input variable of the DAG stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarKind {
+    /// Entry (row, column) of R_B.
+    Rot(usize, usize),
+    /// Component of p_B.
+    Pos(usize),
+    /// Joint angle, by coordinate index.
+    Theta(usize),
+    /// Generalized velocity component.
+    Vel(usize),
+}
+
+/// The traced equations: one arena and the output ids of every function.
+#[derive(Clone, Debug)]
+pub struct Traced {
+    /// All expressions.
+    pub arena: Arena,
+    /// Meaning of each variable, by variable index.
+    pub vars: Vec<VarKind>,
+    /// True for a floating base.
+    pub floating: bool,
+    /// Joint coordinates.
+    pub nj: usize,
+    /// Generalized velocities.
+    pub nv: usize,
+    /// M(q), nv×nv, row-major; symmetric entries share one id.
+    pub mass: Vec<Vec<Id>>,
+    /// C(q, v), nv×nv, row-major.
+    pub coriolis: Vec<Vec<Id>>,
+    /// G(q).
+    pub gravity: Vec<Id>,
+    /// M v, traced directly.
+    pub momentum: Vec<Id>,
+    /// Cᵀ v − G, traced directly.
+    pub observer_vector: Vec<Id>,
+    /// C v + G, traced directly.
+    pub bias: Vec<Id>,
+}
+
+type V3 = [Id; 3];
+/// Row-major 3×3.
+type M3 = [[Id; 3]; 3];
+
+struct Ops<'a>(&'a mut Arena);
+
+impl Ops<'_> {
+    fn c(&mut self, x: f64) -> Id {
+        self.0.constant(x)
+    }
+    fn add3(&mut self, x: V3, y: V3) -> V3 {
+        [
+            self.0.add(x[0], y[0]),
+            self.0.add(x[1], y[1]),
+            self.0.add(x[2], y[2]),
+        ]
+    }
+    fn sub3(&mut self, x: V3, y: V3) -> V3 {
+        [
+            self.0.sub(x[0], y[0]),
+            self.0.sub(x[1], y[1]),
+            self.0.sub(x[2], y[2]),
+        ]
+    }
+    fn scale3(&mut self, k: Id, x: V3) -> V3 {
+        [
+            self.0.mul(k, x[0]),
+            self.0.mul(k, x[1]),
+            self.0.mul(k, x[2]),
+        ]
+    }
+    fn dot3(&mut self, x: V3, y: V3) -> Id {
+        self.0.dot(&x, &y)
+    }
+    fn cross(&mut self, x: V3, y: V3) -> V3 {
+        let a = &mut *self.0;
+        let t0 = a.mul(x[1], y[2]);
+        let t1 = a.mul(x[2], y[1]);
+        let t2 = a.mul(x[2], y[0]);
+        let t3 = a.mul(x[0], y[2]);
+        let t4 = a.mul(x[0], y[1]);
+        let t5 = a.mul(x[1], y[0]);
+        [a.sub(t0, t1), a.sub(t2, t3), a.sub(t4, t5)]
+    }
+    /// m v.
+    fn mv(&mut self, m: &M3, v: V3) -> V3 {
+        [
+            self.0.dot(&m[0], &v),
+            self.0.dot(&m[1], &v),
+            self.0.dot(&m[2], &v),
+        ]
+    }
+    /// mᵀ v.
+    fn mtv(&mut self, m: &M3, v: V3) -> V3 {
+        let t = transpose(m);
+        self.mv(&t, v)
+    }
+    /// x y.
+    fn mm(&mut self, x: &M3, y: &M3) -> M3 {
+        let mut out = [[ZERO; 3]; 3];
+        for (r, row) in out.iter_mut().enumerate() {
+            for (c, o) in row.iter_mut().enumerate() {
+                let col = [y[0][c], y[1][c], y[2][c]];
+                *o = self.0.dot(&x[r], &col);
+            }
+        }
+        out
+    }
+    /// Numeric 3×3 times symbolic vector.
+    fn nmv(&mut self, m: &[[f64; 3]; 3], v: V3) -> V3 {
+        let mut out = [ZERO; 3];
+        for (o, row) in out.iter_mut().zip(m) {
+            let k: Vec<Id> = row.iter().map(|&x| self.0.constant(x)).collect();
+            *o = self.0.dot(&k, &v);
+        }
+        out
+    }
+    fn const3(&mut self, v: [f64; 3]) -> V3 {
+        [self.c(v[0]), self.c(v[1]), self.c(v[2])]
+    }
+    /// Rotation by angle θ (given as s = sin θ, c = cos θ) about a unit axis:
+    /// R = (I − aaᵀ) c + S(a) s + aaᵀ, with the numeric coefficients folded first so
+    /// that principal axes give the familiar sparse matrices exactly.
+    fn rot(&mut self, a: [f64; 3], s: Id, c: Id) -> M3 {
+        let sk = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]];
+        let mut out = [[ZERO; 3]; 3];
+        for (i, row) in out.iter_mut().enumerate() {
+            for (j, o) in row.iter_mut().enumerate() {
+                let aa = a[i] * a[j];
+                let delta = if i == j { 1.0 } else { 0.0 };
+                let t1 = self.0.scale(delta - aa, c);
+                let t2 = self.0.scale(sk[i][j], s);
+                let k = self.c(aa);
+                let t = self.0.add(t1, t2);
+                *o = self.0.add(t, k);
+            }
+        }
+        out
+    }
+}
+
+fn transpose(m: &M3) -> M3 {
+    [
+        [m[0][0], m[1][0], m[2][0]],
+        [m[0][1], m[1][1], m[2][1]],
+        [m[0][2], m[1][2], m[2][2]],
+    ]
+}
+
+fn identity() -> M3 {
+    [[ONE, ZERO, ZERO], [ZERO, ONE, ZERO], [ZERO, ZERO, ONE]]
+}
+
+/// Per-body quantities in the base frame and primed velocities.
+struct BodyTerms {
+    mass: Id,
+    /// Ĵ' columns: CoM velocity (base frame) per unit primed velocity.
+    j: Vec<V3>,
+    /// W' columns: body angular velocity (body frame) per unit primed velocity.
+    w: Vec<V3>,
+    /// I W' columns.
+    iw: Vec<V3>,
+    /// K' columns: Ĵ'-derivative terms, `JᵀJ̇ = Ĵ'ᵀ K'`.
+    k: Vec<V3>,
+    /// A' columns: `I Ẇ − S(I ω) W`.
+    a: Vec<V3>,
+    /// CoM velocity Ĵ' v'.
+    vel: V3,
+    /// Body angular velocity W' v'.
+    omega: V3,
+    /// Angular momentum I ω.
+    h: V3,
+    /// K' v'.
+    kv: V3,
+    /// A' v'.
+    av: V3,
+}
+
+/// Traces M, C, G and the three vectors of a validated model.
+pub fn trace(model: &Model) -> Traced {
+    let tree = Tree::new(model);
+    let (nj, nv, floating) = (tree.nj, tree.nv, tree.floating);
+    let mut arena = Arena::new();
+    let mut vars = Vec::new();
+    let mut rot = identity();
+    if floating {
+        for (i, row) in rot.iter_mut().enumerate() {
+            for (j, e) in row.iter_mut().enumerate() {
+                *e = arena.new_var(&format!("r{i}{j}"));
+                vars.push(VarKind::Rot(i, j));
+            }
+        }
+        for i in 0..3 {
+            arena.new_var(&format!("p{i}"));
+            vars.push(VarKind::Pos(i));
+        }
+    }
+    let theta: Vec<Id> = (0..nj)
+        .map(|c| {
+            vars.push(VarKind::Theta(c));
+            arena.new_var(&model.coordinates[c])
+        })
+        .collect();
+    let vel: Vec<Id> = (0..nv)
+        .map(|i| {
+            vars.push(VarKind::Vel(i));
+            arena.new_var(&format!("v{i}"))
+        })
+        .collect();
+    let base = if floating { 6 } else { 0 };
+    let jcol = |c: usize| base + c;
+    let sin: Vec<Id> = theta.iter().map(|&t| arena.sin(t)).collect();
+    let cos: Vec<Id> = theta.iter().map(|&t| arena.cos(t)).collect();
+
+    // d/dt of functions of θ only (D, W): dθ_c/dt is velocity component base + c.
+    let theta_var0 = if floating { 12 } else { 0 };
+    let vel_var0 = theta_var0 + nj;
+    let dtheta_nodes = move |a: &mut Arena, k: u32| -> Option<Id> {
+        let k = k as usize;
+        (k >= theta_var0 && k < theta_var0 + nj)
+            .then(|| a.var_id((vel_var0 + base + (k - theta_var0)) as u32))
+    };
+    let mut memo = HashMap::new();
+
+    let omega_b: V3 = if floating {
+        [vel[0], vel[1], vel[2]]
+    } else {
+        [ZERO; 3]
+    };
+    // Primed velocity v' = [ω, u = R_Bᵀ ṗ, θ̇].
+    let mut vp = vel.clone();
+    if floating {
+        let mut o = Ops(&mut arena);
+        let u = o.mtv(&rot, [vel[3], vel[4], vel[5]]);
+        vp[3..6].copy_from_slice(&u);
+    }
+
+    let nb = model.bodies.len();
+    let mut rbf: Vec<M3> = Vec::with_capacity(nb); // base → body rotation
+    let mut origin: Vec<V3> = Vec::with_capacity(nb); // body frame origin, base frame
+    let mut wcols: Vec<Vec<V3>> = Vec::with_capacity(nb); // W' in the body's frame
+    let mut axis_b: Vec<V3> = vec![[ZERO; 3]; nj]; // joint axis, base frame
+    let mut point_b: Vec<V3> = vec![[ZERO; 3]; nj]; // a point on the joint axis, base frame
+    let mut terms: Vec<BodyTerms> = Vec::with_capacity(nb);
+
+    for (f, body) in model.bodies.iter().enumerate() {
+        let mut o = Ops(&mut arena);
+        let (r_parent, o_parent, w_parent) = match body.parent {
+            Some(p) => (rbf[p], origin[p], wcols[p].clone()),
+            None => {
+                let mut w = vec![[ZERO; 3]; nv];
+                if floating {
+                    w[0] = [ONE, ZERO, ZERO];
+                    w[1] = [ZERO, ONE, ZERO];
+                    w[2] = [ZERO, ZERO, ONE];
+                }
+                (identity(), [ZERO; 3], w)
+            }
+        };
+        let off = o.const3(body.origin);
+        let off_b = o.mv(&r_parent, off);
+        let o_f = o.add3(o_parent, off_b);
+        // Elementary rotations in order; axes of each joint in the base frame.
+        let mut r_acc = r_parent;
+        let mut locals: Vec<M3> = Vec::new();
+        for jt in &body.joints {
+            let c = jt.coordinate;
+            let ax = o.const3(jt.axis);
+            axis_b[c] = o.mv(&r_acc, ax);
+            point_b[c] = o_f;
+            let r = o.rot(jt.axis, sin[c], cos[c]);
+            r_acc = o.mm(&r_acc, &r);
+            locals.push(r);
+        }
+        // Relative rotation parent → body and the joint axes seen in the body frame.
+        let mut r_rel = identity();
+        for r in &locals {
+            r_rel = o.mm(&r_rel, r);
+        }
+        let mut w: Vec<V3> = w_parent.iter().map(|&col| o.mtv(&r_rel, col)).collect();
+        // Own joints: axis a_k mapped through the rotations after it.
+        let mut suffix = identity();
+        for (k, jt) in body.joints.iter().enumerate().rev() {
+            let ax = o.const3(jt.axis);
+            w[jcol(jt.coordinate)] = o.mtv(&suffix, ax);
+            suffix = o.mm(&locals[k], &suffix);
+        }
+        // CoM in the base frame and its Jacobian columns.
+        let com = o.const3(body.com);
+        let com_b = o.mv(&r_acc, com);
+        let s = o.add3(o_f, com_b);
+        let mut j = vec![[ZERO; 3]; nv];
+        if floating {
+            for (i, col) in j.iter_mut().enumerate().take(3) {
+                let mut e = [ZERO; 3];
+                e[i] = ONE;
+                *col = o.cross(e, s); // −S(s) e_i = e_i × s
+            }
+            j[3] = [ONE, ZERO, ZERO];
+            j[4] = [ZERO, ONE, ZERO];
+            j[5] = [ZERO, ZERO, ONE];
+        }
+        for &c in &tree.support[f] {
+            let lever = o.sub3(s, point_b[c]);
+            j[jcol(c)] = o.cross(axis_b[c], lever);
+        }
+        rbf.push(r_acc);
+        origin.push(o_f);
+        wcols.push(w.clone());
+        drop(o);
+
+        // Time derivatives of the θ-dependent columns (exact, symbolic).
+        let mut jdot = vec![[ZERO; 3]; nv];
+        let mut wdot = vec![[ZERO; 3]; nv];
+        for col in 0..nv {
+            for r in 0..3 {
+                if col >= base {
+                    jdot[col][r] = arena
+                        .time_derivative(j[col][r], &dtheta_nodes, &mut memo)
+                        .unwrap_or(ZERO);
+                }
+                wdot[col][r] = arena
+                    .time_derivative(w[col][r], &dtheta_nodes, &mut memo)
+                    .unwrap_or(ZERO);
+            }
+        }
+        let mut o = Ops(&mut arena);
+        let mass = o.c(body.mass);
+        // ṡ relative to the base: D θ̇.
+        let mut sdot = [ZERO; 3];
+        for &c in &tree.support[f] {
+            let t = o.scale3(vel[jcol(c)], j[jcol(c)]);
+            sdot = o.add3(sdot, t);
+        }
+        // K' = [−S(ω)S(s) − S(ṡ), 0, S(ω)D + Ḋ].
+        let mut k = vec![[ZERO; 3]; nv];
+        if floating {
+            for (i, kc) in k.iter_mut().enumerate().take(3) {
+                let mut e = [ZERO; 3];
+                e[i] = ONE;
+                let se = o.cross(s, e);
+                let t1 = o.cross(omega_b, se);
+                let t2 = o.cross(sdot, e);
+                let t = o.add3(t1, t2);
+                *kc = [o.0.neg(t[0]), o.0.neg(t[1]), o.0.neg(t[2])];
+            }
+        }
+        for &c in &tree.support[f] {
+            let t = o.cross(omega_b, j[jcol(c)]);
+            k[jcol(c)] = o.add3(t, jdot[jcol(c)]);
+        }
+        // Angular quantities.
+        let inertia = body.inertia;
+        let iw: Vec<V3> = w.iter().map(|&col| o.nmv(&inertia, col)).collect();
+        let mut omega = [ZERO; 3];
+        let mut velf = [ZERO; 3];
+        for col in 0..nv {
+            let t = o.scale3(vp[col], w[col]);
+            omega = o.add3(omega, t);
+            let t = o.scale3(vp[col], j[col]);
+            velf = o.add3(velf, t);
+        }
+        let h = o.nmv(&inertia, omega);
+        let mut a = Vec::with_capacity(nv);
+        for col in 0..nv {
+            let iwd = o.nmv(&inertia, wdot[col]);
+            let hw = o.cross(h, w[col]);
+            a.push(o.sub3(iwd, hw));
+        }
+        let mut kv = [ZERO; 3];
+        let mut av = [ZERO; 3];
+        for col in 0..nv {
+            let t = o.scale3(vp[col], k[col]);
+            kv = o.add3(kv, t);
+            let t = o.scale3(vp[col], a[col]);
+            av = o.add3(av, t);
+        }
+        terms.push(BodyTerms {
+            mass,
+            j,
+            w,
+            iw,
+            k,
+            a,
+            vel: velf,
+            omega,
+            h,
+            kv,
+            av,
+        });
+    }
+
+    let mut o = Ops(&mut arena);
+    // Gravity direction in the base frame: γ = R_Bᵀ e3.
+    let gamma: V3 = if floating {
+        [rot[2][0], rot[2][1], rot[2][2]]
+    } else {
+        [ZERO, ZERO, ONE]
+    };
+    let g = o.c(model.gravity);
+
+    // Primed matrices and vectors.
+    let mut mp = vec![vec![ZERO; nv]; nv];
+    let mut cp = vec![vec![ZERO; nv]; nv];
+    let mut gp = vec![ZERO; nv];
+    let mut pp = vec![ZERO; nv];
+    let mut xp = vec![ZERO; nv]; // C'ᵀ v'
+    let mut yp = vec![ZERO; nv]; // C' v'
+    for t in &terms {
+        let mj: Vec<V3> = t.j.iter().map(|&col| o.scale3(t.mass, col)).collect();
+        for i in 0..nv {
+            for jx in i..nv {
+                let a = o.dot3(mj[i], t.j[jx]);
+                let b = o.dot3(t.w[i], t.iw[jx]);
+                let s = o.0.add(a, b);
+                mp[i][jx] = o.0.add(mp[i][jx], s);
+            }
+            for jx in 0..nv {
+                let a = o.dot3(mj[i], t.k[jx]);
+                let b = o.dot3(t.w[i], t.a[jx]);
+                let s = o.0.add(a, b);
+                cp[i][jx] = o.0.add(cp[i][jx], s);
+            }
+            let gi = o.dot3(mj[i], gamma);
+            let gi = o.0.mul(g, gi);
+            gp[i] = o.0.add(gp[i], gi);
+            // Vectors, traced without forming the matrices.
+            let a = o.dot3(mj[i], t.vel);
+            let b = o.dot3(t.w[i], t.h);
+            let s = o.0.add(a, b);
+            pp[i] = o.0.add(pp[i], s);
+            let mk = o.scale3(t.mass, t.k[i]);
+            let a = o.dot3(mk, t.vel);
+            let b = o.dot3(t.a[i], t.omega);
+            let s = o.0.add(a, b);
+            xp[i] = o.0.add(xp[i], s);
+            let a = o.dot3(mj[i], t.kv);
+            let b = o.dot3(t.w[i], t.av);
+            let s = o.0.add(a, b);
+            yp[i] = o.0.add(yp[i], s);
+        }
+    }
+    for i in 0..nv {
+        for jx in 0..i {
+            mp[i][jx] = mp[jx][i];
+        }
+    }
+
+    // Back to world-frame ṗ: M = T M' Tᵀ, C = T C' Tᵀ, G = T G', vectors = T (·)'.
+    let total_mass: f64 = model.bodies.iter().map(|b| b.mass).sum();
+    let (mass, coriolis, gravity, momentum, observer_vector, bias);
+    if floating {
+        let mut m = rotate_rows(&mut o, &rot, &mp);
+        m = rotate_cols(&mut o, &rot, &m);
+        // ṗ–ṗ block: J_ṗ = I₃ in the world frame, so it is Σ m I₃ without R_B.
+        let mt = o.c(total_mass);
+        for r in 0..3 {
+            for c in 0..3 {
+                m[3 + r][3 + c] = if r == c { mt } else { ZERO };
+            }
+        }
+        // Keep exact symmetry of ids after the rotation.
+        for i in 0..nv {
+            for jx in 0..i {
+                m[i][jx] = m[jx][i];
+            }
+        }
+        let mut cm = rotate_rows(&mut o, &rot, &cp);
+        cm = rotate_cols(&mut o, &rot, &cm);
+        let mut gv = rotate_vec(&mut o, &rot, &gp);
+        let gz = o.c(total_mass * model.gravity);
+        gv[3] = ZERO;
+        gv[4] = ZERO;
+        gv[5] = gz;
+        let pv = rotate_vec(&mut o, &rot, &pp);
+        let mut xv = rotate_vec(&mut o, &rot, &xp);
+        let mut yv = rotate_vec(&mut o, &rot, &yp);
+        for i in 0..nv {
+            xv[i] = o.0.sub(xv[i], gv[i]);
+            yv[i] = o.0.add(yv[i], gv[i]);
+        }
+        mass = m;
+        coriolis = cm;
+        gravity = gv;
+        momentum = pv;
+        observer_vector = xv;
+        bias = yv;
+    } else {
+        let xv: Vec<Id> = (0..nv).map(|i| o.0.sub(xp[i], gp[i])).collect();
+        let yv: Vec<Id> = (0..nv).map(|i| o.0.add(yp[i], gp[i])).collect();
+        mass = mp;
+        coriolis = cp;
+        gravity = gp;
+        momentum = pp;
+        observer_vector = xv;
+        bias = yv;
+    }
+    drop(o);
+    Traced {
+        arena,
+        vars,
+        floating,
+        nj,
+        nv,
+        mass,
+        coriolis,
+        gravity,
+        momentum,
+        observer_vector,
+        bias,
+    }
+}
+
+/// Rows 3..6 ← R · rows 3..6.
+fn rotate_rows(o: &mut Ops<'_>, r: &M3, m: &[Vec<Id>]) -> Vec<Vec<Id>> {
+    let mut out = m.to_vec();
+    for c in 0..m[0].len() {
+        let col = [m[3][c], m[4][c], m[5][c]];
+        let rc = o.mv(r, col);
+        for k in 0..3 {
+            out[3 + k][c] = rc[k];
+        }
+    }
+    out
+}
+
+/// Columns 3..6 ← columns 3..6 · Rᵀ.
+fn rotate_cols(o: &mut Ops<'_>, r: &M3, m: &[Vec<Id>]) -> Vec<Vec<Id>> {
+    let mut out = m.to_vec();
+    for (i, row) in m.iter().enumerate() {
+        let x = [row[3], row[4], row[5]];
+        let rx = o.mv(r, x);
+        out[i][3..6].copy_from_slice(&rx);
+    }
+    out
+}
+
+fn rotate_vec(o: &mut Ops<'_>, r: &M3, v: &[Id]) -> Vec<Id> {
+    let mut out = v.to_vec();
+    let x = o.mv(r, [v[3], v[4], v[5]]);
+    out[3..6].copy_from_slice(&x);
+    out
+}

@@ -1,0 +1,57 @@
+//! The runtime registry: every model is listed, slice functions agree with the typed ones,
+//! and wrong slice lengths are refused without writing.
+
+use generated::{Dynamics, model, models};
+
+#[test]
+fn registry_lists_all_models() {
+    let names: Vec<&str> = models().iter().map(|m| m.name).collect();
+    for n in ["aerobat", "chain12", "double_pendulum", "rigid_body"] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+    let a = model("aerobat").expect("aerobat");
+    assert!(a.floating);
+    assert_eq!((a.nj, a.nv, a.nq()), (8, 14, 20));
+    assert_eq!(
+        a.coordinates,
+        &["p_L", "m_L", "e_L", "f_L", "p_R", "m_R", "e_R", "f_R"]
+    );
+    assert!(model("nope").is_none());
+}
+
+#[test]
+fn slices_match_typed_functions() {
+    use generated::aerobat as m;
+    let q: Vec<f64> = {
+        let (s, c) = (0.3f64.sin(), 0.3f64.cos());
+        let mut q = vec![c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c, 0.1, 0.2, 0.3];
+        q.extend([0.1, -0.2, 0.3, 0.4, -0.5, 0.6, 0.7, -0.8]);
+        q
+    };
+    let v: Vec<f64> = (0..14).map(|i| 0.1 * i as f64 - 0.5).collect();
+    let cfg = m::config_from_slice(&q).expect("length");
+    let vel = m::velocity_from_slice(&v).expect("length");
+    let e = model("aerobat").expect("aerobat");
+    let mut out = vec![0.0; 196];
+    assert!((e.mass_matrix)(&q, &mut out));
+    let mm = m::mass_matrix(&cfg);
+    for i in 0..14 {
+        for j in 0..14 {
+            assert_eq!(out[i * 14 + j], mm[(i, j)]);
+        }
+    }
+    assert!((e.coriolis_matrix)(&q, &v, &mut out));
+    let cm = <m::Model as Dynamics<14>>::coriolis_matrix(&cfg, &vel);
+    assert_eq!(out[14 + 3], cm[(1, 3)]);
+    let mut o = vec![0.0; 14];
+    assert!((e.bias)(&q, &v, &mut o));
+    let b = m::bias(&cfg, &vel);
+    assert_eq!(o.as_slice(), b.as_slice());
+    // Wrong lengths: nothing written, false returned.
+    let mut guard = vec![7.0; 14];
+    assert!(!(e.gravity)(&q[..19], &mut guard));
+    assert!(!(e.momentum)(&q, &v[..13], &mut guard));
+    assert!(!(e.observer_vector)(&q, &v, &mut guard[..13]));
+    assert!(!(e.mass_matrix)(&q, &mut guard));
+    assert!(guard.iter().all(|&x| x == 7.0));
+}
