@@ -1,1 +1,299 @@
 //! Quasi-steady blade-element aerodynamics, the synthetic ground truth (DESIGN §6).
+//!
+//! # Model
+//! Each surface of the model's `aero` section is a flat plate in its body's x–y plane (normal
+//! n = e3 of the body), spanning `y_start..y_end` of the body frame, with its leading edge at
+//! `x = x_le` and its chord running along −x. It is cut into `strips` equal spanwise strips.
+//! Each strip's force acts at its quarter-chord point `(x_le − chord/4, y_mid, 0)`.
+//!
+//! For a strip with span axis s (body e2 in the world) and normal n (body e3 in the world):
+//! - the relative air velocity is u = w − v_point, with the wind w = −U e1 (world: the air
+//!   moves toward the robot's front) and v_point the strip's quarter-chord velocity;
+//! - only the chordwise part u⊥ = u − (u·s) s acts (spanwise flow is ignored, as usual for blade
+//!   elements);
+//! - the angle of attack is measured from the plate plane, α = asin(|u⊥·n| / |u⊥|) ∈ [0°, 90°];
+//!   which face the air hits is carried by the sign of u⊥·n, not by α;
+//! - drag acts along û = u⊥/|u⊥| (with the air);
+//! - lift acts perpendicular to û, in the plane of û and n (the plane normal to the span), on
+//!   the side of n_s = sign(û·n) n, i.e. l = normalize(n_s − (n_s·û) û). Both lift and drag
+//!   then push the plate the way the air moves through it;
+//! - magnitudes: ½ ρ |u⊥|² A C_L(α) and ½ ρ |u⊥|² A C_D(α), A = chord × strip width, with
+//!   Dickinson's fits C_L = 0.225 + 1.58 sin(2.13α − 7.20°), C_D = 1.92 − 1.55 cos(2.04α −
+//!   9.82°), α in degrees.
+//!
+//! At α = 0 the fit's C_L(0) = 0.027 is applied along +n (a small discontinuity of the fit
+//! itself, since the fit is only defined on 0–90°).
+//!
+//! # Outputs
+//! The generalized force τ_aero = Σ J_xᵀ f (DESIGN §4), and the total aerodynamic wrench: the
+//! force in the world frame and the torque about the body (root) origin in the body frame. Both
+//! wrench parts are exactly the body rows of τ_aero (ṗ_B rows and ω_B rows), which is what the
+//! observer's free-flight and load-cell modes estimate.
+
+use crate::sim::kinematics::{Frames, Kinematics};
+use codegen::model::Model;
+use nalgebra::Vector3;
+use serde_json::Value;
+
+/// Dickinson's lift coefficient, α in degrees (0–90).
+pub fn lift_coefficient(alpha_deg: f64) -> f64 {
+    0.225 + 1.58 * (2.13 * alpha_deg - 7.20).to_radians().sin()
+}
+
+/// Dickinson's drag coefficient, α in degrees (0–90).
+pub fn drag_coefficient(alpha_deg: f64) -> f64 {
+    1.92 - 1.55 * (2.04 * alpha_deg - 9.82).to_radians().cos()
+}
+
+/// One blade-element strip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Strip {
+    /// Body index in the model.
+    pub body: usize,
+    /// Quarter-chord point, body frame.
+    pub point: Vector3<f64>,
+    /// Plate area of the strip (m²).
+    pub area: f64,
+}
+
+/// A surface as read from the model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    /// Body index in the model.
+    pub body: usize,
+    /// Span start, body y (m).
+    pub y_start: f64,
+    /// Span end, body y (m).
+    pub y_end: f64,
+    /// Leading edge, body x (m).
+    pub x_le: f64,
+    /// Chord (m), along −x.
+    pub chord: f64,
+}
+
+/// The aerodynamic model of a robot: plates cut into strips.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Aero {
+    /// Air density (kg/m³).
+    pub rho: f64,
+    /// The surfaces, as in the model file.
+    pub surfaces: Vec<Surface>,
+    /// All strips of all surfaces.
+    pub strips: Vec<Strip>,
+    nbodies: usize,
+}
+
+/// Total aerodynamic wrench.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Wrench {
+    /// Force, world frame (N).
+    pub force: Vector3<f64>,
+    /// Torque about the body origin, body frame (N·m).
+    pub torque: Vector3<f64>,
+}
+
+/// Per-call scratch of [`Aero::evaluate`] (per-body force and moment accumulators).
+#[derive(Clone, Debug)]
+pub struct AeroData {
+    force: Vec<Vector3<f64>>,
+    moment: Vec<Vector3<f64>>,
+}
+
+fn field<'a>(
+    obj: &'a serde_json::Map<String, Value>,
+    key: &str,
+    loc: &str,
+) -> Result<&'a Value, String> {
+    obj.get(key)
+        .ok_or_else(|| format!("{loc}: field '{key}' is missing"))
+}
+
+fn number(obj: &serde_json::Map<String, Value>, key: &str, loc: &str) -> Result<f64, String> {
+    let x = field(obj, key, loc)?
+        .as_f64()
+        .ok_or_else(|| format!("{loc}: field '{key}' must be a number"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{loc}: field '{key}' must be finite"))
+    }
+}
+
+impl Aero {
+    /// Reads the model's `aero` section. Errors name the section, surface and field.
+    pub fn from_model(model: &Model) -> Result<Self, String> {
+        let sec = model
+            .extra
+            .get("aero")
+            .ok_or_else(|| format!("model '{}': no 'aero' section", model.name))?
+            .as_object()
+            .ok_or("aero: must be an object")?;
+        let rho = number(sec, "rho", "aero")?;
+        if rho < 0.0 {
+            return Err("aero: field 'rho' must be non-negative".into());
+        }
+        let n = number(sec, "strips", "aero")?;
+        if n < 1.0 || n.fract() != 0.0 || n > 10_000.0 {
+            return Err("aero: field 'strips' must be a whole number in 1..=10000".into());
+        }
+        let n = n as usize;
+        let list = field(sec, "surfaces", "aero")?
+            .as_array()
+            .ok_or("aero: field 'surfaces' must be an array")?;
+        let mut surfaces = Vec::new();
+        let mut strips = Vec::new();
+        for (i, s) in list.iter().enumerate() {
+            let loc = format!("aero.surfaces[{i}]");
+            let s = s.as_object().ok_or(format!("{loc}: must be an object"))?;
+            let name = field(s, "body", &loc)?
+                .as_str()
+                .ok_or(format!("{loc}: field 'body' must be a string"))?;
+            let body = model
+                .body_index(name)
+                .ok_or(format!("{loc}: field 'body': no body named '{name}'"))?;
+            let surf = Surface {
+                body,
+                y_start: number(s, "y_start", &loc)?,
+                y_end: number(s, "y_end", &loc)?,
+                x_le: number(s, "x_le", &loc)?,
+                chord: number(s, "chord", &loc)?,
+            };
+            if surf.chord <= 0.0 {
+                return Err(format!("{loc}: field 'chord' must be positive"));
+            }
+            if surf.y_end == surf.y_start {
+                return Err(format!("{loc}: field 'y_end' must differ from 'y_start'"));
+            }
+            let dy = (surf.y_end - surf.y_start) / n as f64;
+            for k in 0..n {
+                let y = surf.y_start + (k as f64 + 0.5) * dy;
+                strips.push(Strip {
+                    body,
+                    point: Vector3::new(surf.x_le - 0.25 * surf.chord, y, 0.0),
+                    area: surf.chord * dy.abs(),
+                });
+            }
+            surfaces.push(surf);
+        }
+        Ok(Aero {
+            rho,
+            surfaces,
+            strips,
+            nbodies: model.bodies.len(),
+        })
+    }
+
+    /// Scratch for [`Aero::evaluate`].
+    pub fn data(&self) -> AeroData {
+        AeroData {
+            force: vec![Vector3::zeros(); self.nbodies],
+            moment: vec![Vector3::zeros(); self.nbodies],
+        }
+    }
+
+    /// The force (world) on one strip for relative air velocity `u` (world), span axis `s` and
+    /// plate normal `n` (unit, world).
+    pub fn strip_force(
+        &self,
+        area: f64,
+        u: &Vector3<f64>,
+        s: &Vector3<f64>,
+        n: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let u_perp = u - s * u.dot(s);
+        let speed2 = u_perp.norm_squared();
+        if speed2 < 1e-24 {
+            return Vector3::zeros();
+        }
+        let speed = speed2.sqrt();
+        let u_hat = u_perp / speed;
+        let un = u_hat.dot(n);
+        let alpha = un.abs().min(1.0).asin().to_degrees();
+        let n_s = if un < 0.0 { -n } else { *n };
+        let l = n_s - u_hat * n_s.dot(&u_hat);
+        let l_norm = l.norm();
+        let q = 0.5 * self.rho * speed2 * area;
+        let mut f = u_hat * (q * drag_coefficient(alpha));
+        if l_norm > 1e-12 {
+            f += l * (q * lift_coefficient(alpha) / l_norm);
+        }
+        f
+    }
+
+    /// Evaluates the aerodynamics after `kin.update(frames, …)`. Writes the generalized force
+    /// into `tau` (length nv, overwritten) and returns the total wrench.
+    pub fn evaluate(
+        &self,
+        kin: &Kinematics,
+        frames: &Frames,
+        wind_mps: f64,
+        data: &mut AeroData,
+        tau: &mut [f64],
+    ) -> Wrench {
+        tau.iter_mut().for_each(|x| *x = 0.0);
+        data.force.iter_mut().for_each(|x| *x = Vector3::zeros());
+        data.moment.iter_mut().for_each(|x| *x = Vector3::zeros());
+        let wind = Vector3::new(-wind_mps, 0.0, 0.0);
+        for st in &self.strips {
+            let r = &frames.rotation[st.body];
+            let lever = r * st.point;
+            let vp = frames.velocity[st.body] + frames.omega[st.body].cross(&lever);
+            let s = r.column(1).into_owned();
+            let n = r.column(2).into_owned();
+            let f = self.strip_force(st.area, &(wind - vp), &s, &n);
+            data.force[st.body] += f;
+            data.moment[st.body] += lever.cross(&f);
+        }
+        for b in 0..self.nbodies {
+            if data.force[b] != Vector3::zeros() || data.moment[b] != Vector3::zeros() {
+                kin.add_wrench(frames, b, &data.force[b], &data.moment[b], tau);
+            }
+        }
+        // Total wrench: force (world) and torque about the root's origin in the root's frame.
+        // For a floating base these equal the ṗ_B and ω_B rows of `tau`.
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        let o0 = frames.origin[0];
+        for b in 0..self.nbodies {
+            force += data.force[b];
+            moment += (frames.origin[b] - o0).cross(&data.force[b]) + data.moment[b];
+        }
+        Wrench {
+            force,
+            torque: frames.rotation[0].transpose() * moment,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strip_force_is_drag_only_head_on() {
+        let a = Aero {
+            rho: 1.225,
+            surfaces: vec![],
+            strips: vec![],
+            nbodies: 0,
+        };
+        // Air straight down through a horizontal plate: α = 90°, force along the air.
+        let f = a.strip_force(
+            0.01,
+            &Vector3::new(0.0, 0.0, -2.0),
+            &Vector3::y(),
+            &Vector3::z(),
+        );
+        let q = 0.5 * 1.225 * 4.0 * 0.01;
+        assert!((f.z + q * drag_coefficient(90.0)).abs() < 1e-12);
+        assert!(f.x.abs() < 1e-12 && f.y.abs() < 1e-12);
+        // Spanwise flow produces nothing.
+        let f = a.strip_force(
+            0.01,
+            &Vector3::new(0.0, 3.0, 0.0),
+            &Vector3::y(),
+            &Vector3::z(),
+        );
+        assert_eq!(f, Vector3::zeros());
+    }
+}
