@@ -1,0 +1,345 @@
+//! Multilayer perceptron with SiLU hidden layers and a linear output: hand-written batched
+//! forward and backward passes on `matrixmultiply`'s dgemm (through nalgebra's safe strided
+//! views, since the crate forbids `unsafe`).
+//!
+//! Everything is `f64`. The single-sample inference must equal the training forward pass to
+//! 1e-12 and the gradients are checked against central finite differences; both need the
+//! double-precision arithmetic (f32 rounding alone is ~1e-7). The epoch cost is dominated by
+//! the element-wise SiLU and `exp`, not by the matrix products, so f32 would buy little here.
+
+use nalgebra::{Dyn, MatrixView, MatrixViewMut};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+/// `c = a · b + beta · c` for strided `m×k` and `k×n` operands (`rs`/`cs`: row/column strides).
+#[allow(clippy::too_many_arguments)]
+fn gemm(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[f64],
+    (rsa, csa): (usize, usize),
+    b: &[f64],
+    (rsb, csb): (usize, usize),
+    beta: f64,
+    c: &mut [f64],
+    (rsc, csc): (usize, usize),
+) {
+    // nalgebra sends products with every dimension above 5 to matrixmultiply. Its own
+    // fallback for smaller ones mis-sizes strided views (it indexes past the vector with the
+    // raw storage length, nalgebra 0.35 `axcpy_uninit`), so small products use this loop.
+    if m <= 5 || n <= 5 || k <= 5 {
+        for i in 0..m {
+            for j in 0..n {
+                let mut s = 0.0;
+                for p in 0..k {
+                    s += a[i * rsa + p * csa] * b[p * rsb + j * csb];
+                }
+                let cij = &mut c[i * rsc + j * csc];
+                *cij = if beta == 0.0 { s } else { s + beta * *cij };
+            }
+        }
+        return;
+    }
+    let av = MatrixView::<f64, Dyn, Dyn, Dyn, Dyn>::from_slice_with_strides_generic(
+        a,
+        Dyn(m),
+        Dyn(k),
+        Dyn(rsa),
+        Dyn(csa),
+    );
+    let bv = MatrixView::<f64, Dyn, Dyn, Dyn, Dyn>::from_slice_with_strides_generic(
+        b,
+        Dyn(k),
+        Dyn(n),
+        Dyn(rsb),
+        Dyn(csb),
+    );
+    let mut cv = MatrixViewMut::<f64, Dyn, Dyn, Dyn, Dyn>::from_slice_with_strides_generic(
+        c,
+        Dyn(m),
+        Dyn(n),
+        Dyn(rsc),
+        Dyn(csc),
+    );
+    // All dimensions > 5 and dynamic: nalgebra calls matrixmultiply::dgemm with these strides.
+    cv.gemm(1.0, &av, &bv, beta);
+}
+
+/// Logistic sigmoid.
+#[inline]
+pub(crate) fn sigmoid(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
+/// The network's parameters: layer sizes and one flat parameter vector.
+///
+/// Layer `l` maps `sizes[l]` inputs to `sizes[l + 1]` outputs with a weight matrix stored
+/// row-major as `sizes[l] × sizes[l + 1]` (so a batch is `Z = A · W + b`), followed by its
+/// bias. Every layer but the last applies SiLU, `z · σ(z)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mlp {
+    sizes: Vec<usize>,
+    params: Vec<f64>,
+    /// Offsets of each layer's weights and bias in `params`.
+    offsets: Vec<(usize, usize)>,
+}
+
+fn layout(sizes: &[usize]) -> (Vec<(usize, usize)>, usize) {
+    let mut offsets = Vec::with_capacity(sizes.len().saturating_sub(1));
+    let mut at = 0;
+    for w in sizes.windows(2) {
+        let wo = at;
+        at += w[0] * w[1];
+        offsets.push((wo, at));
+        at += w[1];
+    }
+    (offsets, at)
+}
+
+impl Mlp {
+    /// A network with Glorot-uniform weights (limit `sqrt(6 / (fan_in + fan_out))`) and zero
+    /// biases, drawn from `rng`. `sizes` = inputs, hidden widths…, outputs; at least two
+    /// entries, all non-zero (checked by the caller's configuration).
+    pub fn new(sizes: &[usize], rng: &mut ChaCha8Rng) -> Self {
+        let (offsets, n) = layout(sizes);
+        let mut params = vec![0.0; n];
+        for (l, w) in sizes.windows(2).enumerate() {
+            let limit = (6.0 / (w[0] + w[1]) as f64).sqrt();
+            let (wo, bo) = offsets[l];
+            for p in &mut params[wo..bo] {
+                *p = rng.random_range(-limit..limit);
+            }
+        }
+        Self {
+            sizes: sizes.to_vec(),
+            params,
+            offsets,
+        }
+    }
+
+    /// Rebuilds a network from its sizes and flat parameters; `None` if the count mismatches.
+    pub fn from_params(sizes: &[usize], params: Vec<f64>) -> Option<Self> {
+        if sizes.len() < 2 || sizes.contains(&0) {
+            return None;
+        }
+        let (offsets, n) = layout(sizes);
+        (params.len() == n).then(|| Self {
+            sizes: sizes.to_vec(),
+            params,
+            offsets,
+        })
+    }
+
+    /// Layer sizes: inputs, hidden widths…, outputs.
+    pub fn sizes(&self) -> &[usize] {
+        &self.sizes
+    }
+
+    /// Number of layers with weights.
+    pub fn n_layers(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// All parameters, layer by layer (weights row-major, then bias).
+    pub fn params(&self) -> &[f64] {
+        &self.params
+    }
+
+    /// Mutable access to all parameters (for the optimizer and the gradient check).
+    pub fn params_mut(&mut self) -> &mut [f64] {
+        &mut self.params
+    }
+
+    /// Weights (`sizes[l] × sizes[l+1]`, row-major) and bias of layer `l`.
+    pub fn layer(&self, l: usize) -> (&[f64], &[f64]) {
+        let (wo, bo) = self.offsets[l];
+        (
+            &self.params[wo..bo],
+            &self.params[bo..bo + self.sizes[l + 1]],
+        )
+    }
+
+    /// Number of inputs.
+    pub fn n_inputs(&self) -> usize {
+        self.sizes[0]
+    }
+
+    /// Number of outputs.
+    pub fn n_outputs(&self) -> usize {
+        self.sizes[self.sizes.len() - 1]
+    }
+}
+
+/// Buffers of the batched forward and backward passes for batches of up to `capacity` rows.
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    capacity: usize,
+    /// Pre-activations of each layer (`rows × sizes[l+1]`); the last is the output.
+    z: Vec<Vec<f64>>,
+    /// σ(z) of each hidden layer.
+    s: Vec<Vec<f64>>,
+    /// SiLU activations of each hidden layer.
+    a: Vec<Vec<f64>>,
+    /// Back-propagated error, one buffer per layer.
+    delta: Vec<Vec<f64>>,
+    rows: usize,
+}
+
+impl Workspace {
+    /// Buffers for `mlp` and batches of at most `capacity` rows.
+    pub fn new(mlp: &Mlp, capacity: usize) -> Self {
+        let per_layer = |hidden_only: bool| -> Vec<Vec<f64>> {
+            let n = mlp.n_layers() - usize::from(hidden_only);
+            (0..n)
+                .map(|l| vec![0.0; capacity * mlp.sizes[l + 1]])
+                .collect()
+        };
+        Self {
+            capacity,
+            z: per_layer(false),
+            s: per_layer(true),
+            a: per_layer(true),
+            delta: per_layer(false),
+            rows: 0,
+        }
+    }
+
+    /// Output of the last forward pass, `rows × n_outputs`, row-major.
+    pub fn output(&self, mlp: &Mlp) -> &[f64] {
+        let l = self.z.len() - 1;
+        &self.z[l][..self.rows * mlp.n_outputs()]
+    }
+}
+
+/// Batched forward pass over `x` (`rows × n_inputs`, row-major), keeping what the backward
+/// pass needs. Returns the output, `rows × n_outputs`.
+///
+/// Panics if `rows` exceeds the workspace capacity (a programming error, not user input).
+pub fn forward<'w>(mlp: &Mlp, x: &[f64], ws: &'w mut Workspace) -> &'w [f64] {
+    let n0 = mlp.n_inputs();
+    let rows = x.len() / n0;
+    assert!(rows <= ws.capacity && rows * n0 == x.len());
+    ws.rows = rows;
+    let last = mlp.n_layers() - 1;
+    for l in 0..=last {
+        let (nin, nout) = (mlp.sizes[l], mlp.sizes[l + 1]);
+        let (w, b) = mlp.layer(l);
+        // Split borrows: the input of layer l is x or a[l-1]; write z[l].
+        let (a_prev, z): (&[f64], &mut [f64]) = if l == 0 {
+            (x, &mut ws.z[0][..rows * nout])
+        } else {
+            (&ws.a[l - 1][..rows * nin], &mut ws.z[l][..rows * nout])
+        };
+        for row in z.chunks_exact_mut(nout) {
+            row.copy_from_slice(b);
+        }
+        gemm(
+            rows,
+            nin,
+            nout,
+            a_prev,
+            (nin, 1),
+            w,
+            (nout, 1),
+            1.0,
+            z,
+            (nout, 1),
+        );
+        if l < last {
+            let s = &mut ws.s[l][..rows * nout];
+            let a = &mut ws.a[l][..rows * nout];
+            for ((zi, si), ai) in z.iter().zip(s.iter_mut()).zip(a.iter_mut()) {
+                *si = sigmoid(*zi);
+                *ai = zi * *si;
+            }
+        }
+    }
+    ws.output(mlp)
+}
+
+/// Mean squared error over all `rows × n_outputs` entries of the last forward pass against
+/// `y`, and its gradient with respect to every parameter, written to `grad` (same layout as
+/// [`Mlp::params`]). Must follow [`forward`] on the same `x`.
+pub fn backward(mlp: &Mlp, x: &[f64], y: &[f64], ws: &mut Workspace, grad: &mut [f64]) -> f64 {
+    let rows = ws.rows;
+    let last = mlp.n_layers() - 1;
+    let nout = mlp.n_outputs();
+    assert!(y.len() == rows * nout && grad.len() == mlp.params.len());
+    let scale = 1.0 / (rows * nout) as f64;
+    let mut loss = 0.0;
+    {
+        let out = &ws.z[last][..rows * nout];
+        let d = &mut ws.delta[last][..rows * nout];
+        for ((di, oi), yi) in d.iter_mut().zip(out).zip(y) {
+            let e = oi - yi;
+            loss += e * e;
+            *di = 2.0 * scale * e;
+        }
+    }
+    for l in (0..=last).rev() {
+        let (nin, nout) = (mlp.sizes[l], mlp.sizes[l + 1]);
+        let (wo, bo) = mlp.offsets[l];
+        let (delta_lo, delta_hi) = ws.delta.split_at_mut(l);
+        let d = &delta_hi[0][..rows * nout];
+        let a_prev: &[f64] = if l == 0 {
+            x
+        } else {
+            &ws.a[l - 1][..rows * nin]
+        };
+        // dW = A_prevᵀ · δ  (nin × nout)
+        gemm(
+            nin,
+            rows,
+            nout,
+            a_prev,
+            (1, nin),
+            d,
+            (nout, 1),
+            0.0,
+            &mut grad[wo..bo],
+            (nout, 1),
+        );
+        // db = column sums of δ
+        let gb = &mut grad[bo..bo + nout];
+        gb.fill(0.0);
+        for row in d.chunks_exact(nout) {
+            for (g, di) in gb.iter_mut().zip(row) {
+                *g += di;
+            }
+        }
+        if l > 0 {
+            // δ_prev = (δ · Wᵀ) ⊙ silu'(z_prev),  silu'(z) = σ(z) (1 + z (1 − σ(z)))
+            let w = &mlp.params[wo..bo];
+            let dp = &mut delta_lo[l - 1][..rows * nin];
+            gemm(
+                rows,
+                nout,
+                nin,
+                d,
+                (nout, 1),
+                w,
+                (1, nout),
+                0.0,
+                dp,
+                (nin, 1),
+            );
+            let z = &ws.z[l - 1][..rows * nin];
+            let s = &ws.s[l - 1][..rows * nin];
+            for ((di, zi), si) in dp.iter_mut().zip(z).zip(s) {
+                *di *= si * (1.0 + zi * (1.0 - si));
+            }
+        }
+    }
+    loss * scale
+}
+
+/// Mean squared error of the network on `x`, `y` (for tests and evaluation).
+pub fn mse(mlp: &Mlp, x: &[f64], y: &[f64], ws: &mut Workspace) -> f64 {
+    let out = forward(mlp, x, ws);
+    out.iter()
+        .zip(y)
+        .map(|(o, t)| (o - t) * (o - t))
+        .sum::<f64>()
+        / y.len() as f64
+}
