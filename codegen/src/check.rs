@@ -362,3 +362,65 @@ fn cholesky_min_pivot(m: &[Vec<f64>]) -> (bool, f64, usize) {
     }
     (true, ratio, 0)
 }
+
+/// Numeric values of every traced output at one state (row-major matrices).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Values {
+    /// M(q).
+    pub mass: Vec<Vec<f64>>,
+    /// C(q, v).
+    pub coriolis: Vec<Vec<f64>>,
+    /// G(q).
+    pub gravity: Vec<f64>,
+    /// M v.
+    pub momentum: Vec<f64>,
+    /// Cᵀ v − G.
+    pub observer_vector: Vec<f64>,
+    /// C v + G.
+    pub bias: Vec<f64>,
+}
+
+/// Variable vector of a state: `rotation` row-major (ignored for a fixed base), `position`,
+/// joint angles `theta` and velocity `v`. None on wrong lengths.
+pub fn state_vars(
+    t: &Traced,
+    rotation: &[[f64; 3]; 3],
+    position: &[f64; 3],
+    theta: &[f64],
+    v: &[f64],
+) -> Option<Vec<f64>> {
+    if theta.len() != t.nj || v.len() != t.nv {
+        return None;
+    }
+    Some(
+        t.vars
+            .iter()
+            .map(|k| match *k {
+                VarKind::Rot(i, j) => rotation[i][j],
+                VarKind::Pos(i) => position[i],
+                VarKind::Theta(c) => theta[c],
+                VarKind::Vel(i) => v[i],
+            })
+            .collect(),
+    )
+}
+
+/// Evaluates every output with the DAG interpreter.
+pub fn evaluate(t: &Traced, vars: &[f64]) -> Values {
+    let val = t.arena.eval(vars);
+    let ev = |id: Id| val[id as usize];
+    let mat = |m: &Vec<Vec<Id>>| {
+        m.iter()
+            .map(|r| r.iter().map(|&e| ev(e)).collect())
+            .collect()
+    };
+    let vecv = |x: &Vec<Id>| x.iter().map(|&e| ev(e)).collect();
+    Values {
+        mass: mat(&t.mass),
+        coriolis: mat(&t.coriolis),
+        gravity: vecv(&t.gravity),
+        momentum: vecv(&t.momentum),
+        observer_vector: vecv(&t.observer_vector),
+        bias: vecv(&t.bias),
+    }
+}

@@ -1,0 +1,74 @@
+//! Quick timing harness (not criterion): `cargo bench -p generated --bench timing`.
+//! Prints ns per call of the aerobat functions over a set of varied states.
+
+use generated::aerobat as m;
+use generated::nalgebra::{Matrix3, SVector, Vector3};
+use std::hint::black_box;
+use std::time::Instant;
+
+fn states(n: usize) -> Vec<(m::Config, SVector<f64, { m::NV }>)> {
+    (0..n)
+        .map(|k| {
+            let a = 0.1 * k as f64;
+            let (s, c) = a.sin_cos();
+            let rot = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+            let joints = SVector::<f64, { m::NJ }>::from_fn(|i, _| (a + i as f64).sin());
+            let v = SVector::<f64, { m::NV }>::from_fn(|i, _| (a * 1.3 + i as f64).cos());
+            (
+                m::Config {
+                    rotation: rot,
+                    position: Vector3::zeros(),
+                    joints,
+                },
+                v,
+            )
+        })
+        .collect()
+}
+
+fn time<F: FnMut(usize)>(name: &str, reps: usize, n: usize, mut f: F) -> f64 {
+    for k in 0..n * 10 {
+        f(k % n);
+    }
+    let t = Instant::now();
+    for r in 0..reps {
+        for k in 0..n {
+            f((k + r) % n);
+        }
+    }
+    let ns = t.elapsed().as_secs_f64() * 1e9 / (reps * n) as f64;
+    println!("{name:<32} {ns:8.1} ns");
+    ns
+}
+
+fn main() {
+    let n = 64;
+    let st = states(n);
+    let reps = 20_000;
+    let a = time("mass_matrix", reps, n, |k| {
+        black_box(m::mass_matrix(black_box(&st[k].0)));
+    });
+    let b = time("coriolis_matrix", reps, n, |k| {
+        black_box(m::coriolis_matrix(black_box(&st[k].0), black_box(&st[k].1)));
+    });
+    let c = time("gravity", reps, n, |k| {
+        black_box(m::gravity(black_box(&st[k].0)));
+    });
+    let d = time("momentum", reps, n, |k| {
+        black_box(m::momentum(black_box(&st[k].0), black_box(&st[k].1)));
+    });
+    let e = time("observer_vector", reps, n, |k| {
+        black_box(m::observer_vector(black_box(&st[k].0), black_box(&st[k].1)));
+    });
+    time("bias", reps, n, |k| {
+        black_box(m::bias(black_box(&st[k].0), black_box(&st[k].1)));
+    });
+    println!(
+        "M + C + G (sum of separate calls)  {:8.1} ns (target 450)",
+        a + b + c
+    );
+    println!(
+        "momentum + observer_vector         {:8.1} ns (target 250)",
+        d + e
+    );
+}
