@@ -47,6 +47,7 @@
 use codegen::model::{Base, Model};
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Unit, Vector3};
 
+pub mod engine;
 #[cfg(test)]
 mod tests;
 
