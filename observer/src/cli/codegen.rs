@@ -1,12 +1,60 @@
-//! `aerobat codegen`.
+//! `aerobat codegen --model FILE --out DIR`: run the generator on any model file.
+//!
+//! Writes `DIR/<name>.rs` (the generated module source, for `include!` inside a `mod`) and
+//! `DIR/<name>.report.json` (operation counts per function, generation time, check
+//! residuals; the schema is `codegen::Report`). A rejected model, or one whose identities
+//! fail the checker, writes nothing into DIR and exits non-zero. Files are written atomically
+//! (temporary file, then rename).
 
 use super::CliResult;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `aerobat codegen`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Model file (JSON, DESIGN §3).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn write_atomic(path: &Path, content: &str) -> Result<(), String> {
+    let tmp = path.with_extension("tmp~");
+    std::fs::write(&tmp, content).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("cannot write {}: {e}", path.display())
+    })
+}
 
 /// Runs `aerobat codegen`.
-pub fn run(_args: Args) -> CliResult {
-    Err("`aerobat codegen` is not implemented yet".into())
+pub fn run(args: Args) -> CliResult {
+    // Generate (and check) fully before touching the output directory.
+    let g = codegen::generate_file(&args.model)?;
+    for w in &g.report.warnings {
+        eprintln!("warning: {w}");
+    }
+    let report = serde_json::to_string_pretty(&g.report)?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let name = &g.report.model;
+    let src = args.out.join(format!("{name}.rs"));
+    let rep = args.out.join(format!("{name}.report.json"));
+    write_atomic(&src, &g.source)?;
+    write_atomic(&rep, &report)?;
+    let r = &g.report;
+    println!(
+        "{name}: nv = {}, M+C+G {} ops, momentum+observer_vector {} ops, generated in {:.0} ms; Ṁ = C + Cᵀ residual {:.1e}",
+        r.nv, r.ops_mcg, r.ops_observer, r.generation_ms, r.check.mdot_c_ct
+    );
+    for f in &r.functions {
+        println!(
+            "  {:<16} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos",
+            f.name, f.ops.adds, f.ops.muls, f.ops.negs, f.ops.trig
+        );
+    }
+    println!("wrote {} and {}", src.display(), rep.display());
+    Ok(())
 }
