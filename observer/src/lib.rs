@@ -8,6 +8,7 @@
 pub mod aero;
 pub mod bench;
 pub mod cli;
+pub mod estimate;
 pub mod figures;
 pub mod gait;
 pub mod log;

@@ -33,7 +33,7 @@ pub mod rig;
 
 pub use rig::{
     BoxError, GenerateOptions, Grid, Manifest, ManifestEntry, RigConfig, aerobat_model,
-    generate_grid_with, log_columns, simulate_log,
+    generate_grid, generate_grid_with, log_columns, simulate_log,
 };
 
 use crate::aero::{Aero, AeroData, Wrench};

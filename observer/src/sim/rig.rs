@@ -400,3 +400,10 @@ where
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
     Ok(manifest)
 }
+
+/// [`generate_grid_with`] for the Aerobat's compiled dynamics (`generated::aerobat`); `model`
+/// must be the Aerobat model (e.g. [`aerobat_model`], or a file with the same dynamics and
+/// other `gait`/`aero`/`rig`/`sensors` sections).
+pub fn generate_grid(model: &Model, opts: &GenerateOptions) -> Result<Manifest, BoxError> {
+    generate_grid_with::<generated::aerobat::Model, 8, 14>(model, opts)
+}
