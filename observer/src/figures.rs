@@ -7,6 +7,7 @@
 //! viewer) into a string, then written atomically.
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::fmt;
 use std::path::Path;
 
@@ -167,8 +168,44 @@ fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Width of the legend column at the right of the figure (px).
-const LEGEND_WIDTH: u32 = 170;
+/// Legend font size (px) and row height (px).
+const LEGEND_FONT: u32 = 16;
+const LEGEND_ROW: i32 = 26;
+/// Width of an entry's sample (line or swatch) plus the gap before its text (px).
+const LEGEND_SAMPLE: i32 = 36;
+/// Space after an entry (px).
+const LEGEND_GAP: i32 = 28;
+
+/// What a legend entry shows before its label.
+#[derive(Clone, Copy)]
+enum Sample {
+    Line(RGBColor),
+    Swatch(RGBColor),
+}
+
+/// Estimated text width (px). plotters writes `font-size` = size / 1.24, and sans-serif text
+/// averages about 0.5 em per character (DejaVu Sans measured here; 0.58 leaves a margin). The
+/// SVG viewer lays the text out, so this only decides where legend entries go.
+fn text_width(text: &str, font_px: u32) -> i32 {
+    (text.chars().count() as f64 * 0.58 * font_px as f64 / 1.24).ceil() as i32
+}
+
+/// Positions of legend entries flowed left to right in rows of at most `width` px:
+/// (entry index, x, row).
+fn legend_layout(labels: &[&str], width: i32) -> Vec<(usize, i32, i32)> {
+    let mut out = Vec::with_capacity(labels.len());
+    let (mut x, mut row) = (0, 0);
+    for (i, label) in labels.iter().enumerate() {
+        let w = LEGEND_SAMPLE + text_width(label, LEGEND_FONT);
+        if x > 0 && x + w > width {
+            x = 0;
+            row += 1;
+        }
+        out.push((i, x, row));
+        x += w + LEGEND_GAP;
+    }
+    out
+}
 
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
@@ -181,8 +218,22 @@ fn draw<DB: DrawingBackend>(
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
     let body = root.titled(title, ("sans-serif", 26))?;
-    // The legend gets its own column so it never hides a curve.
-    let (plot_area, legend_area) = body.split_horizontally(SIZE.0 - LEGEND_WIDTH);
+
+    // The legend flows in rows under the plot, so it never hides a curve and long labels fit.
+    let mut entries: Vec<(&str, Sample)> = series
+        .iter()
+        .map(|&(label, _, color)| (label, Sample::Line(color)))
+        .collect();
+    entries.push(("downstroke", Sample::Swatch(DOWNSTROKE_FILL)));
+    entries.push(("upstroke", Sample::Swatch(UPSTROKE_FILL)));
+    let left = 96; // aligned with the plot's y axis
+    let labels: Vec<&str> = entries.iter().map(|e| e.0).collect();
+    let layout = legend_layout(&labels, SIZE.0 as i32 - left - 16);
+    let rows = layout.last().map_or(0, |l| l.2 + 1);
+    let legend_h = rows * LEGEND_ROW + 12;
+    let (_, body_h) = body.dim_in_pixel();
+    let (plot_area, legend_area) = body.split_vertically(body_h as i32 - legend_h);
+
     let mut chart = ChartBuilder::on(&plot_area)
         .margin(16)
         .x_label_area_size(50)
@@ -223,37 +274,28 @@ fn draw<DB: DrawingBackend>(
         ))?;
     }
 
-    // Legend: the series, then the shading.
-    let font = ("sans-serif", 16).into_font().color(&BLACK);
-    let (lx, mut ly) = (10, 40);
-    for &(label, _, color) in series {
-        legend_area.draw(&PathElement::new(
-            vec![(lx, ly), (lx + 28, ly)],
-            color.stroke_width(3),
-        ))?;
+    let font = ("sans-serif", LEGEND_FONT).into_font().color(&BLACK);
+    for (i, x, row) in layout {
+        let (label, sample) = entries[i];
+        let (x, y) = (left + x, 6 + row * LEGEND_ROW + LEGEND_ROW / 2);
+        match sample {
+            Sample::Line(color) => {
+                legend_area.draw(&PathElement::new(
+                    vec![(x, y), (x + 28, y)],
+                    color.stroke_width(3),
+                ))?;
+            }
+            Sample::Swatch(fill) => {
+                let corners = [(x, y - 8), (x + 28, y + 8)];
+                legend_area.draw(&Rectangle::new(corners, fill.filled()))?;
+                legend_area.draw(&Rectangle::new(corners, BLACK.mix(0.4).stroke_width(1)))?;
+            }
+        }
         legend_area.draw(&Text::new(
             label.to_string(),
-            (lx + 36, ly - 8),
-            font.clone(),
+            (x + LEGEND_SAMPLE, y),
+            font.clone().pos(Pos::new(HPos::Left, VPos::Center)),
         ))?;
-        ly += 26;
-    }
-    ly += 8;
-    for (label, fill) in [("downstroke", DOWNSTROKE_FILL), ("upstroke", UPSTROKE_FILL)] {
-        legend_area.draw(&Rectangle::new(
-            [(lx, ly - 8), (lx + 28, ly + 8)],
-            fill.filled(),
-        ))?;
-        legend_area.draw(&Rectangle::new(
-            [(lx, ly - 8), (lx + 28, ly + 8)],
-            BLACK.mix(0.4).stroke_width(1),
-        ))?;
-        legend_area.draw(&Text::new(
-            label.to_string(),
-            (lx + 36, ly - 8),
-            font.clone(),
-        ))?;
-        ly += 26;
     }
     Ok(())
 }
@@ -364,6 +406,47 @@ mod tests {
         let e = force_figure(Path::new("/nonexistent-dir/x.svg"), "Fx", &sample())
             .expect_err("unwritable");
         assert!(e.to_string().contains("/nonexistent-dir/x.svg"));
+    }
+
+    #[test]
+    fn long_labels_flow_into_rows_within_the_figure() {
+        let labels = [
+            "measured (load cell, inertia-compensated)",
+            "momentum observer (joints only)",
+            "regression (MLP, phase features)",
+            "downstroke",
+            "upstroke",
+        ];
+        let width = 800;
+        let layout = legend_layout(&labels, width);
+        assert!(layout.last().expect("entries").2 >= 1, "{layout:?}");
+        for &(i, x, _) in &layout {
+            assert!(x + LEGEND_SAMPLE + text_width(labels[i], LEGEND_FONT) <= width);
+        }
+        let short = legend_layout(&["a", "b", "c"], width);
+        assert!(short.iter().all(|e| e.2 == 0));
+        // Render one with long labels and a noisy measurement, to look at.
+        let mut d = sample();
+        d.labels = SeriesLabels {
+            measured: labels[0].into(),
+            observer: labels[1].into(),
+            regression: labels[2].into(),
+        };
+        let mut state = 1u64;
+        if let Some(m) = d.measured.as_mut() {
+            for v in m.iter_mut() {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                *v += 0.01 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+            }
+        }
+        d.title = Some("Fz: held-out condition 7 (3 Hz, 1 m/s, pitch -10°) <&>".into());
+        let svg = render_force_figure("Fz", &d).expect("svg");
+        let dir = std::env::temp_dir().join(format!("observer-fig-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        crate::log::write_atomic(&dir.join("sample_long.svg"), svg.as_bytes()).expect("write");
+        assert!(svg.contains("pitch -10°) &lt;&amp;&gt;"));
     }
 
     #[test]
