@@ -462,7 +462,6 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true) // field counts are checked here, to report the line
-        .trim(csv::Trim::All)
         .from_reader(bytes.as_slice());
 
     let header = reader
@@ -472,7 +471,7 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
     let mut names = Vec::with_capacity(header.len());
     let mut index: HashMap<String, usize> = HashMap::with_capacity(header.len());
     for field in header.iter() {
-        let name = std::str::from_utf8(field)
+        let name = std::str::from_utf8(field.trim_ascii())
             .map_err(|_| err(Some(1), None, "column name is not valid UTF-8".into()))?
             .to_string();
         check_name(&name, &file, Some(1))?;
@@ -582,7 +581,9 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
 }
 
 fn parse_field(field: &[u8]) -> Result<f64, String> {
-    let text = std::str::from_utf8(field).map_err(|_| "value is not valid UTF-8".to_string())?;
+    // Trimmed here rather than by the csv reader (csv::Trim), which was measurably slower.
+    let text = std::str::from_utf8(field.trim_ascii())
+        .map_err(|_| "value is not valid UTF-8".to_string())?;
     if text.is_empty() {
         return Err("empty value".into());
     }
