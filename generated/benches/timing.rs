@@ -26,19 +26,26 @@ fn states(n: usize) -> Vec<(m::Config, SVector<f64, { m::NV }>)> {
         .collect()
 }
 
+/// Minimum over many short batches: on this shared 2-core machine, preemption inflates
+/// averages several-fold, while a batch of 64 calls (~10–100 µs) usually runs undisturbed.
 fn time<F: FnMut(usize)>(name: &str, reps: usize, n: usize, mut f: F) -> f64 {
     for k in 0..n * 10 {
         f(k % n);
     }
-    let t = Instant::now();
+    let mut best = f64::INFINITY;
+    let mut total = 0.0;
     for r in 0..reps {
+        let t = Instant::now();
         for k in 0..n {
             f((k + r) % n);
         }
+        let dt = t.elapsed().as_secs_f64();
+        total += dt;
+        best = best.min(dt * 1e9 / n as f64);
     }
-    let ns = t.elapsed().as_secs_f64() * 1e9 / (reps * n) as f64;
-    println!("{name:<32} {ns:8.1} ns");
-    ns
+    let mean = total * 1e9 / (reps * n) as f64;
+    println!("{name:<32} {best:8.1} ns (min batch)  {mean:8.1} ns (mean)");
+    best
 }
 
 fn main() {

@@ -104,17 +104,58 @@ pub fn model(name: &str) -> Option<&'static ModelEntry> {
     MODELS.iter().find(|m| m.name == name)
 }
 
-/// `(sin x, cos x)`: std's fused `sin_cos`, or libm without std.
+/// `(sin x, cos x)`, inlined into the generated code.
+///
+/// For |x| < 1e5 (every joint angle in practice): Cody–Waite reduction by π/2 and the
+/// fdlibm minimax kernels on [−π/4, π/4], within 1 ulp of the correctly rounded result
+/// and about 1e-16 absolute; no call, no table, same result with and without std.
+/// Larger or non-finite x falls back to std's `sin_cos`, or libm without std.
 #[doc(hidden)]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    #[cfg(feature = "std")]
-    {
-        x.sin_cos()
+    const FRAC_2_PI: f64 = 6.366_197_723_675_814e-1;
+    // π/2 = PIO2_1 + PIO2_1T; PIO2_1 has 33 significant bits, so n·PIO2_1 is exact for |n| < 2^20.
+    const PIO2_1: f64 = 1.570_796_326_734_125_6;
+    const PIO2_1T: f64 = 6.077_100_506_506_192e-11;
+    const S1: f64 = -1.666_666_666_666_663_2e-1;
+    const S2: f64 = 8.333_333_333_322_49e-3;
+    const S3: f64 = -1.984_126_982_985_795e-4;
+    const S4: f64 = 2.755_731_370_707_006_8e-6;
+    const S5: f64 = -2.505_076_025_340_686_3e-8;
+    const S6: f64 = 1.589_690_995_211_55e-10;
+    const C1: f64 = 4.166_666_666_666_66e-2;
+    const C2: f64 = -1.388_888_888_887_411e-3;
+    const C3: f64 = 2.480_158_728_947_673e-5;
+    const C4: f64 = -2.755_731_435_139_066_3e-7;
+    const C5: f64 = 2.087_572_321_298_175e-9;
+    const C6: f64 = -1.135_964_755_778_819_5e-11;
+    // Adding and subtracting 1.5·2^52 rounds to the nearest integer (core has no f64::round).
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    if !(x.abs() < 1.0e5) {
+        #[cfg(feature = "std")]
+        {
+            return x.sin_cos();
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            return libm::sincos(x);
+        }
     }
-    #[cfg(not(feature = "std"))]
-    {
-        libm::sincos(x)
+    let n = (x * FRAC_2_PI + ROUND) - ROUND;
+    let r = (x - n * PIO2_1) - n * PIO2_1T;
+    let z = r * r;
+    let sp = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+    let s = r + (z * r) * (S1 + z * sp);
+    let cp = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let c = w + (((1.0 - w) - hz) + z * cp);
+    // |n| < 2^17 here, so the cast is exact.
+    match (n as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
     }
 }
 

@@ -55,3 +55,20 @@ fn slices_match_typed_functions() {
     assert!(!(e.mass_matrix)(&q, &mut guard));
     assert!(guard.iter().all(|&x| x == 7.0));
 }
+
+#[test]
+fn sin_cos_is_accurate() {
+    let mut x = -400.0f64;
+    let mut worst = 0.0f64;
+    while x < 400.0 {
+        let (s, c) = generated::sin_cos(x);
+        worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+        x += 0.000_913;
+    }
+    assert!(worst <= 2.3e-16, "max abs error {worst:e}");
+    for x in [1e6, -3e7, f64::INFINITY, f64::NAN, 0.0, -0.0, 1e-300] {
+        let (s, c) = generated::sin_cos(x);
+        assert!(s.to_bits() == x.sin().to_bits() || (s - x.sin()).abs() < 1e-16 || s.is_nan());
+        assert!(c.to_bits() == x.cos().to_bits() || (c - x.cos()).abs() < 1e-16 || c.is_nan());
+    }
+}
