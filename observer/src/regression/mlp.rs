@@ -29,16 +29,7 @@ fn gemm(
     // fallback for smaller ones mis-sizes strided views (it indexes past the vector with the
     // raw storage length, nalgebra 0.35 `axcpy_uninit`), so small products use this loop.
     if m <= 5 || n <= 5 || k <= 5 {
-        for i in 0..m {
-            for j in 0..n {
-                let mut s = 0.0;
-                for p in 0..k {
-                    s += a[i * rsa + p * csa] * b[p * rsb + j * csb];
-                }
-                let cij = &mut c[i * rsc + j * csc];
-                *cij = if beta == 0.0 { s } else { s + beta * *cij };
-            }
-        }
+        small_gemm(m, k, n, a, (rsa, csa), b, (rsb, csb), beta, c, (rsc, csc));
         return;
     }
     let av = MatrixView::<f64, Dyn, Dyn, Dyn, Dyn>::from_slice_with_strides_generic(
@@ -64,6 +55,107 @@ fn gemm(
     );
     // All dimensions > 5 and dynamic: nalgebra calls matrixmultiply::dgemm with these strides.
     cv.gemm(1.0, &av, &bv, beta);
+}
+
+/// `c = a · b + beta · c` for products with a dimension ≤ 5 (the input and output layers).
+/// The loop order keeps the innermost access contiguous for the layouts the MLP uses.
+#[allow(clippy::too_many_arguments)]
+fn small_gemm(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[f64],
+    (rsa, csa): (usize, usize),
+    b: &[f64],
+    (rsb, csb): (usize, usize),
+    beta: f64,
+    c: &mut [f64],
+    (rsc, csc): (usize, usize),
+) {
+    let store = |c: &mut [f64], i: usize, j: usize, s: f64| {
+        let cij = &mut c[i * rsc + j * csc];
+        *cij = if beta == 0.0 { s } else { s + beta * *cij };
+    };
+    if n <= 5 && rsa == 1 {
+        // Narrow output, columns of a contiguous (dW of the output layer, Aᵀ·δ): accumulate
+        // cᵀ[j, :] += b[p, j] · a[:, p] over p, each an axpy over a contiguous column of a.
+        let mut ct = vec![0.0; n * m];
+        for p in 0..k {
+            let ap = &a[p * csa..p * csa + m];
+            for j in 0..n {
+                let bpj = b[p * rsb + j * csb];
+                for (t, x) in ct[j * m..(j + 1) * m].iter_mut().zip(ap) {
+                    *t += bpj * x;
+                }
+            }
+        }
+        for i in 0..m {
+            for j in 0..n {
+                store(c, i, j, ct[j * m + i]);
+            }
+        }
+    } else if n <= 5 && csa == 1 {
+        // Narrow output, rows of a contiguous (forward of the output layer): dot products
+        // against a transposed copy of b.
+        let mut bt = vec![0.0; n * k];
+        for p in 0..k {
+            for j in 0..n {
+                bt[j * k + p] = b[p * rsb + j * csb];
+            }
+        }
+        for i in 0..m {
+            let ai = &a[i * rsa..i * rsa + k];
+            for j in 0..n {
+                let s: f64 = ai
+                    .iter()
+                    .zip(&bt[j * k..(j + 1) * k])
+                    .map(|(x, y)| x * y)
+                    .sum();
+                store(c, i, j, s);
+            }
+        }
+    } else if csc == 1 {
+        // Rows of c contiguous: c[i, :] = beta c[i, :] + Σ_p a[i, p] b[p, :], with b copied to
+        // row-major first if needed (δ·Wᵀ of the output layer, where b is only 3 × width).
+        let packed;
+        let (b, rsb) = if csb == 1 {
+            (b, rsb)
+        } else {
+            let mut t = vec![0.0; k * n];
+            for p in 0..k {
+                for j in 0..n {
+                    t[p * n + j] = b[p * rsb + j * csb];
+                }
+            }
+            packed = t;
+            (&packed[..], n)
+        };
+        for i in 0..m {
+            let ci = &mut c[i * rsc..i * rsc + n];
+            if beta == 0.0 {
+                ci.fill(0.0);
+            } else {
+                ci.iter_mut().for_each(|x| *x *= beta);
+            }
+            for p in 0..k {
+                let aip = a[i * rsa + p * csa];
+                let bp = &b[p * rsb..p * rsb + n];
+                for (cij, bpj) in ci.iter_mut().zip(bp) {
+                    *cij += aip * bpj;
+                }
+            }
+        }
+    } else {
+        for i in 0..m {
+            for j in 0..n {
+                let mut s = 0.0;
+                for p in 0..k {
+                    s += a[i * rsa + p * csa] * b[p * rsb + j * csb];
+                }
+                store(c, i, j, s);
+            }
+        }
+    }
 }
 
 /// Logistic sigmoid.

@@ -30,7 +30,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 pub use dataset::{
-    BoxError, Dataset, ManifestEntry, Sampling, build_dataset, read_manifest, truth_target,
+    BoxError, Dataset, ManifestEntry, Sampling, build_dataset, log_path, read_manifest,
+    truth_target,
 };
 pub use features::{FeatureSet, Features, feature_row, features_from_log};
 pub use mlp::Mlp;
@@ -169,8 +170,9 @@ impl TrainConfig {
 }
 
 impl Default for TrainConfig {
+    /// The default protocol: `paper-results` (3×128) on the paper's five features.
     fn default() -> Self {
-        TrainConfig::new(Preset::default(), FeatureSet::Phase)
+        TrainConfig::new(Preset::default(), FeatureSet::Paper)
     }
 }
 
@@ -343,9 +345,46 @@ impl Trained {
     }
 }
 
+/// One half of a mini-batch: its gathered rows, pass buffers and gradient.
+struct Shard {
+    ws: Workspace,
+    grad: Vec<f64>,
+    bx: Vec<f64>,
+    by: Vec<f64>,
+}
+
+impl Shard {
+    fn new(net: &Mlp, rows: usize, n_in: usize) -> Self {
+        Shard {
+            ws: Workspace::new(net, rows),
+            grad: vec![0.0; net.params().len()],
+            bx: Vec::with_capacity(rows * n_in),
+            by: Vec::with_capacity(rows * 3),
+        }
+    }
+
+    /// Mean loss of rows `idx` of (`x`, `y`) and its gradient into `self.grad` (zero if no rows).
+    fn gradient(&mut self, net: &Mlp, x: &[f64], y: &[f64], idx: &[usize]) -> f64 {
+        if idx.is_empty() {
+            self.grad.fill(0.0);
+            return 0.0;
+        }
+        let n_in = net.n_inputs();
+        self.bx.clear();
+        self.by.clear();
+        for &i in idx {
+            self.bx.extend_from_slice(&x[i * n_in..(i + 1) * n_in]);
+            self.by.extend_from_slice(&y[i * 3..i * 3 + 3]);
+        }
+        mlp::forward(net, &self.bx, &mut self.ws);
+        mlp::backward(net, &self.bx, &self.by, &mut self.ws, &mut self.grad)
+    }
+}
+
 /// Deterministic mini-batch Adam training on `data`, whose rows must all come from training
 /// conditions: the normalization statistics are taken from `data`, so pass the training
-/// subset only. Single-threaded, so the result depends only on the data and `cfg`.
+/// subset only. Uses up to two threads (rayon) with a fixed split of every batch, so the
+/// result depends only on the data and `cfg`, not on the thread count.
 pub fn train(
     data: &Dataset,
     cfg: &TrainConfig,
@@ -374,12 +413,16 @@ pub fn train(
     let mut net = Mlp::new(&cfg.sizes(), &mut rng);
     let n = data.len();
     let bs = cfg.batch_size.min(n);
-    let mut ws = Workspace::new(&net, bs);
+    // Each mini-batch is split into two fixed halves whose gradients are computed in
+    // parallel and then combined in a fixed order: the result does not depend on the number
+    // of threads, only on the data and the configuration.
+    let mut halves = [
+        Shard::new(&net, bs.div_ceil(2), n_in),
+        Shard::new(&net, bs.div_ceil(2), n_in),
+    ];
     let mut grad = vec![0.0; net.params().len()];
     let mut opt = Adam::new(grad.len());
     let mut order: Vec<usize> = (0..n).collect();
-    let mut bx = Vec::with_capacity(bs * n_in);
-    let mut by = Vec::with_capacity(bs * 3);
     let steps_per_epoch = n.div_ceil(bs);
     let total_steps = (steps_per_epoch * cfg.epochs) as f64;
     let mut step = 0usize;
@@ -392,14 +435,18 @@ pub fn train(
         order.shuffle(&mut rng);
         let mut epoch_loss = 0.0;
         for batch in order.chunks(bs) {
-            bx.clear();
-            by.clear();
-            for &i in batch {
-                bx.extend_from_slice(&x[i * n_in..(i + 1) * n_in]);
-                by.extend_from_slice(&y[i * 3..i * 3 + 3]);
+            let (first, second) = batch.split_at(batch.len().div_ceil(2));
+            let [h0, h1] = &mut halves;
+            let (l0, l1) = rayon::join(
+                || h0.gradient(&net, &x, &y, first),
+                || h1.gradient(&net, &x, &y, second),
+            );
+            let (n0, n1) = (first.len() as f64, second.len() as f64);
+            let nb = n0 + n1;
+            for ((g, a), b) in grad.iter_mut().zip(&h0.grad).zip(&h1.grad) {
+                *g = (n0 * a + n1 * b) / nb;
             }
-            mlp::forward(&net, &bx, &mut ws);
-            let loss = mlp::backward(&net, &bx, &by, &mut ws, &mut grad);
+            let loss = (n0 * l0 + n1 * l1) / nb;
             epoch_loss += loss * batch.len() as f64;
             // Cosine decay from lr to lr · final_lr_fraction over the whole run.
             let progress_frac = step as f64 / total_steps;
@@ -489,4 +536,72 @@ impl ErrorStats {
         let (e, r) = (self.rmse(), self.rms_reference());
         [e[0] / r[0], e[1] / r[1], e[2] / r[2]]
     }
+}
+
+/// A reference force for evaluation: given a log, one force per sample.
+pub type ReferenceFn<'a> = &'a (dyn Fn(&crate::log::Log) -> Result<Vec<[f64; 3]>, BoxError> + Sync);
+
+/// Evaluates `model` on every sample of the listed logs after `warmup_s` (full rate, no
+/// downsampling) against each reference in `references`; returns one pooled accumulator per
+/// reference. Logs are read once each, in parallel; pooling follows `entries` order.
+pub fn evaluate(
+    model: &Trained,
+    dir: &std::path::Path,
+    entries: &[ManifestEntry],
+    warmup_s: f64,
+    references: &[ReferenceFn<'_>],
+) -> Result<Vec<ErrorStats>, Error> {
+    use rayon::prelude::*;
+    let per_log: Vec<Result<Vec<ErrorStats>, Error>> = entries
+        .par_iter()
+        .map(|entry| {
+            let path = log_path(dir, entry);
+            let log = crate::log::Log::read(&path).map_err(|e| Error::new(e.to_string()))?;
+            let pred = model
+                .predict_log(&log)
+                .map_err(|e| Error::new(format!("{}: {e}", path.display())))?;
+            let t = log.require("t").map_err(|e| Error::new(e.to_string()))?;
+            let from = Sampling {
+                downsample: 1,
+                warmup_s,
+            }
+            .indices(t)
+            .first()
+            .copied()
+            .unwrap_or(t.len());
+            references
+                .iter()
+                .map(|r| {
+                    let y = r(&log)
+                        .map_err(|e| Error::new(format!("{}: reference: {e}", path.display())))?;
+                    if y.len() != pred.len() {
+                        return Err(Error::new(format!(
+                            "{}: reference has {} samples, the log {}",
+                            path.display(),
+                            y.len(),
+                            pred.len()
+                        )));
+                    }
+                    let mut s = ErrorStats::default();
+                    s.add_all(&pred, &y, from);
+                    Ok(s)
+                })
+                .collect()
+        })
+        .collect();
+    let mut total = vec![ErrorStats::default(); references.len()];
+    for stats in per_log {
+        for (t, s) in total.iter_mut().zip(stats?) {
+            t.merge(&s);
+        }
+    }
+    Ok(total)
+}
+
+/// The inertia-compensated load-cell measurement of the aerodynamic force (the momentum
+/// observer in load-cell mode, DESIGN §5): the training target of the CLI and the report.
+pub fn load_cell_target(
+    gain: f64,
+) -> impl Fn(&crate::log::Log) -> Result<Vec<[f64; 3]>, BoxError> + Sync {
+    move |log| Ok(crate::estimate::estimate_log(log, crate::estimate::Mode::LoadCell, gain)?.force)
 }
