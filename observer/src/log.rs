@@ -6,7 +6,8 @@
 //!
 //! Conventions enforced here (the reader rejects anything else, naming file, line and column):
 //! - the header is line 1; names are trimmed, must be non-empty and unique;
-//! - every row has exactly as many fields as the header (a truncated file or last line fails);
+//! - every row has exactly as many fields as the header, and the file ends with a line ending
+//!   (so a file truncated anywhere in its last line fails, naming that line);
 //! - every value parsed is a finite number (no NaN, no ±inf);
 //! - if a `t` column is present, it is strictly increasing;
 //! - the file holds at least one data row.
@@ -497,6 +498,7 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
     let mut slots: Vec<Slot> = names.iter().map(|_| Slot::Ok(Vec::new())).collect();
     let mut ignored = Vec::new();
     let mut prev_t: Option<f64> = None;
+    let mut last_line = None;
     let mut rows = 0usize;
     let mut record = csv::ByteRecord::new();
     loop {
@@ -509,9 +511,11 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
         }
         let line = record.position().map(|p| p.line() as usize);
         if record.len() != names.len() {
+            // For a short row, name the first missing column.
+            let missing = names.get(record.len()).map(String::as_str);
             return Err(err(
                 line,
-                None,
+                missing,
                 format!(
                     "row has {} fields, the header has {} (truncated or malformed line)",
                     record.len(),
@@ -519,6 +523,7 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
                 ),
             ));
         }
+        last_line = line;
         for (c, field) in record.iter().enumerate() {
             let Slot::Ok(values) = &mut slots[c] else {
                 continue;
@@ -556,6 +561,15 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
             Some(2),
             None,
             "log has a header but no data rows".into(),
+        ));
+    }
+    // A file cut inside its last number still has the right field count; the missing line
+    // ending is what gives it away. Every writer of this format ends lines with a newline.
+    if !matches!(bytes.last(), Some(b'\n' | b'\r')) {
+        return Err(err(
+            last_line,
+            names.last().map(String::as_str),
+            "the last line has no line ending: the file looks truncated".into(),
         ));
     }
     let mut columns = Vec::new();
@@ -680,8 +694,14 @@ mod tests {
     fn rejects_truncated_file_and_wrong_field_count() {
         // A file cut in the middle of its last line.
         let e = read_err("trunc", "t,x,y\n0,1,2\n0.1,1", &[]);
-        assert_eq!(e.line, Some(3));
+        assert_eq!((e.line, e.column.as_deref()), (Some(3), Some("y")));
         assert!(e.message.contains("fields"), "{e}");
+        // Cut inside the last number: field count is right, the line ending is missing.
+        let e = read_err("trunc2", "t,x,y\n0,1,2\n0.1,1,2.7", &[]);
+        assert_eq!((e.line, e.column.as_deref()), (Some(3), Some("y")));
+        assert!(e.message.contains("truncated"), "{e}");
+        let ok = Log::read(&write("crlf", "t,x\r\n0,1\r\n0.5,2\r\n")).expect("CRLF is fine");
+        assert_eq!(ok.column("x"), Some(&[1.0, 2.0][..]));
         let e = read_err("long", "t,x\n0,1,2\n", &[]);
         assert_eq!(e.line, Some(2));
     }
