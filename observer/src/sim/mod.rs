@@ -85,9 +85,11 @@ impl ControllerGains {
 }
 
 impl Default for ControllerGains {
-    /// 25 Hz, critically damped: six times the fastest wingbeat, and ωn h ≈ 0.02 at 7 kHz.
+    /// 60 Hz, critically damped: 15× the fastest wingbeat, stiff enough that the aerodynamic
+    /// torques on the light feathering joints leave only milliradians of tracking error, and
+    /// ωn h ≈ 0.05 at 7 kHz (far from the sampled loop's stability limit).
     fn default() -> Self {
-        Self::from_bandwidth(25.0, 1.0)
+        Self::from_bandwidth(60.0, 1.0)
     }
 }
 

@@ -134,7 +134,7 @@ impl RigConfig {
                 .collect()
         };
         let controller = match rig.get("controller") {
-            None => (25.0, 1.0),
+            None => (60.0, 1.0),
             Some(c) => (
                 num(c.get("natural_freq_hz"), "controller.natural_freq_hz")?,
                 num(c.get("damping"), "controller.damping")?,

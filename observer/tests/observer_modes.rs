@@ -1,0 +1,153 @@
+//! The three estimation modes against simulated ground truth (DESIGN §5): NRMSE of the force
+//! (RMSE over the RMS of the true force vector; per axis printed too). The first 50 ms
+//! (the observer's start-up from r = 0) are excluded.
+mod sim_support;
+
+use generated::aerobat::Model as A;
+use observer::estimate::{DEFAULT_GAIN, Mode, estimate_log};
+use observer::log::Log;
+use observer::sensors::SensorConfig;
+use observer::sim::*;
+
+const SKIP: usize = 350;
+
+fn nrmse(log: &Log, mode: Mode, gain: f64) -> ([f64; 3], f64) {
+    let est = estimate_log(log, mode, gain).unwrap();
+    let mut axes = [0.0; 3];
+    let (mut se, mut st) = (0.0, 0.0);
+    for (i, c) in ["aero_fx", "aero_fy", "aero_fz"].iter().enumerate() {
+        let truth = &log.column(c).unwrap()[SKIP..];
+        let e: Vec<f64> = est.force[SKIP..].iter().map(|f| f[i]).collect();
+        axes[i] = sim_support::nrmse(&e, truth);
+        se += e
+            .iter()
+            .zip(truth)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>();
+        st += truth.iter().map(|b| b * b).sum::<f64>();
+    }
+    (axes, (se / st).sqrt())
+}
+
+fn log(rig: RigKind, cond: Condition, sensors: &SensorConfig) -> Log {
+    let model = sim_support::model();
+    let opts = SimOptions {
+        rig,
+        seconds: 1.0,
+        ..Default::default()
+    };
+    simulate_log::<A, 8, 14>(&model, &cond, &opts, sensors, 11).unwrap()
+}
+
+const COND: Condition = Condition {
+    freq_hz: 3.0,
+    wind_mps: 1.0,
+    pitch_deg: -10.0,
+};
+
+fn noisy() -> SensorConfig {
+    SensorConfig::from_model(&sim_support::model()).unwrap()
+}
+
+#[test]
+fn free_flight_tracks_true_force() {
+    let clean = log(RigKind::Free, COND, &SensorConfig::noise_free());
+    let (axes, vec) = nrmse(&clean, Mode::Free, DEFAULT_GAIN);
+    println!(
+        "free flight, noise-free, K = {DEFAULT_GAIN}: NRMSE {vec:.4} (Fx {:.4}, Fy {:.4}, Fz {:.4})",
+        axes[0], axes[1], axes[2]
+    );
+    assert!(vec <= 0.05 && axes[0] <= 0.05 && axes[2] <= 0.05);
+    let dirty = log(RigKind::Free, COND, &noisy());
+    let (axes, vec) = nrmse(&dirty, Mode::Free, DEFAULT_GAIN);
+    println!(
+        "free flight, default noise, K = {DEFAULT_GAIN}: NRMSE {vec:.4} (Fx {:.4}, Fy {:.4}, Fz {:.4})",
+        axes[0], axes[1], axes[2]
+    );
+    assert!(vec <= 0.10 && axes[0] <= 0.10 && axes[2] <= 0.10);
+    // The torque mapping (body frame, about the body origin): the pitch torque is the one the
+    // symmetric gait produces. It has more high harmonics than the force, so check the mapping
+    // at a gain where the lag is small.
+    let est = estimate_log(&clean, Mode::Free, 2000.0).unwrap();
+    let truth = &clean.column("aero_ty").unwrap()[SKIP..];
+    let ty: Vec<f64> = est.torque[SKIP..].iter().map(|t| t[1]).collect();
+    let e = sim_support::nrmse(&ty, truth);
+    println!("free flight, noise-free, K = 2000: pitch torque NRMSE {e:.4}");
+    assert!(e <= 0.02);
+}
+
+#[test]
+fn load_cell_mode_on_the_tethered_rig() {
+    let clean = log(RigKind::Tethered, COND, &SensorConfig::noise_free());
+    let (axes, vec) = nrmse(&clean, Mode::LoadCell, DEFAULT_GAIN);
+    println!(
+        "load cell, noise-free, K = {DEFAULT_GAIN}: NRMSE {vec:.4} (Fx {:.4}, Fz {:.4})",
+        axes[0], axes[2]
+    );
+    assert!(vec <= 0.05);
+    // Load-cell noise alone (exact encoders): within the 5 % target.
+    let mut lc_only = noisy();
+    lc_only.encoder = SensorConfig::noise_free().encoder;
+    let (axes, vec) = nrmse(
+        &log(RigKind::Tethered, COND, &lc_only),
+        Mode::LoadCell,
+        DEFAULT_GAIN,
+    );
+    println!(
+        "load cell, default load-cell noise, exact encoders: NRMSE {vec:.4} (Fx {:.4}, Fz {:.4})",
+        axes[0], axes[2]
+    );
+    assert!(vec <= 0.05);
+    // Default noise (14-bit encoders): the encoder velocity noise dominates; the 5 % target is
+    // NOT met at this condition (see the report). Guard the measured level against regressions.
+    let (axes, vec) = nrmse(
+        &log(RigKind::Tethered, COND, &noisy()),
+        Mode::LoadCell,
+        DEFAULT_GAIN,
+    );
+    println!(
+        "load cell, default noise (14-bit encoders): NRMSE {vec:.4} (Fx {:.4}, Fz {:.4})",
+        axes[0], axes[2]
+    );
+    assert!(vec <= 0.15);
+    // Finer encoders: with 16 and 18 bits, and the gain raised to 1000 rad/s since the data
+    // are cleaner (DEFAULT_GAIN's documentation), the target is met.
+    for bits in [16, 18] {
+        let mut fine = noisy();
+        fine.encoder.counts_per_rev = 1 << bits;
+        let l = log(RigKind::Tethered, COND, &fine);
+        for gain in [DEFAULT_GAIN, 1000.0] {
+            let (axes, vec) = nrmse(&l, Mode::LoadCell, gain);
+            println!(
+                "load cell, default noise with {bits}-bit encoders, K = {gain}: NRMSE {vec:.4} (Fx {:.4}, Fz {:.4})",
+                axes[0], axes[2]
+            );
+            if bits == 18 && gain == 1000.0 {
+                assert!(vec <= 0.05);
+            }
+        }
+    }
+}
+
+#[test]
+fn joints_only_mode_is_reported() {
+    let clean = log(RigKind::Tethered, COND, &SensorConfig::noise_free());
+    let (axes, vec) = nrmse(&clean, Mode::Joints, DEFAULT_GAIN);
+    println!(
+        "joints only, noise-free: NRMSE {vec:.4} (Fx {:.4}, Fy {:.4}, Fz {:.4})",
+        axes[0], axes[1], axes[2]
+    );
+    let (axes_n, vec_n) = nrmse(
+        &log(RigKind::Tethered, COND, &noisy()),
+        Mode::Joints,
+        DEFAULT_GAIN,
+    );
+    println!(
+        "joints only, default noise: NRMSE {vec_n:.4} (Fx {:.4}, Fy {:.4}, Fz {:.4})",
+        axes_n[0], axes_n[1], axes_n[2]
+    );
+    // Worse than the load cell (one centre of pressure per side), but a real estimate.
+    assert!(vec.is_finite() && vec < 0.6, "{vec}");
+    let est = estimate_log(&clean, Mode::Joints, DEFAULT_GAIN).unwrap();
+    assert!(est.torque.iter().all(|t| t.iter().all(|x| x.is_nan())));
+}
