@@ -22,8 +22,9 @@ pub struct FunctionSpec<'a> {
     pub doc: &'static str,
     /// Scheduled code.
     pub program: &'a Program,
-    /// Output shape: matrix (nv×nv, row-major roots) or vector (nv roots).
-    pub matrix: bool,
+    /// Output shapes in order: true = matrix (nv×nv row-major roots), false = vector (nv roots).
+    /// More than one output returns a tuple.
+    pub outputs: &'static [bool],
     /// Whether the function takes the velocity argument.
     pub takes_v: bool,
 }
@@ -186,19 +187,32 @@ fn function_body(
         name_of(&names, id)
     };
     let nv = t.nv;
-    let ret = if spec.matrix {
-        let mut cols = Vec::with_capacity(nv);
-        for c in 0..nv {
-            let entries: Vec<TokenStream> = (0..nv)
-                .map(|r| root(p.roots[r * nv + c]))
+    let mut parts = Vec::new();
+    let mut at = 0usize;
+    for &is_matrix in spec.outputs {
+        if is_matrix {
+            let mut cols = Vec::with_capacity(nv);
+            for c in 0..nv {
+                let entries: Vec<TokenStream> = (0..nv)
+                    .map(|r| root(p.roots[at + r * nv + c]))
+                    .collect::<Result<_, _>>()?;
+                cols.push(quote!([#(#entries),*]));
+            }
+            parts.push(quote!(SMatrix::from_array_storage(ArrayStorage([#(#cols),*]))));
+            at += nv * nv;
+        } else {
+            let entries: Vec<TokenStream> = p.roots[at..at + nv]
+                .iter()
+                .map(|&r| root(r))
                 .collect::<Result<_, _>>()?;
-            cols.push(quote!([#(#entries),*]));
+            parts.push(quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]]))));
+            at += nv;
         }
-        quote!(SMatrix::from_array_storage(ArrayStorage([#(#cols),*])))
+    }
+    let ret = if parts.len() == 1 {
+        parts.remove(0)
     } else {
-        let entries: Vec<TokenStream> =
-            p.roots.iter().map(|&r| root(r)).collect::<Result<_, _>>()?;
-        quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]])))
+        quote!((#(#parts),*))
     };
     Ok(quote! { #(#stmts)* #ret })
 }
@@ -239,10 +253,21 @@ pub fn emit_module(
         let ident = format_ident!("{}", f.name);
         let doc1 = f.doc;
         let doc2 = counts_doc(&f.program.counts);
-        let ret = if f.matrix {
-            quote!(SMatrix<f64, NV, NV>)
+        let tys: Vec<TokenStream> = f
+            .outputs
+            .iter()
+            .map(|&m| {
+                if m {
+                    quote!(SMatrix<f64, NV, NV>)
+                } else {
+                    quote!(SVector<f64, NV>)
+                }
+            })
+            .collect();
+        let ret = if tys.len() == 1 {
+            tys[0].clone()
         } else {
-            quote!(SVector<f64, NV>)
+            quote!((#(#tys),*))
         };
         let args = if f.takes_v {
             quote!(q: &Config, v: &SVector<f64, NV>)

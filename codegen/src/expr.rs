@@ -129,6 +129,18 @@ impl Arena {
         }
     }
 
+    /// `x + c → (c, x)` for a sum with a numeric constant term.
+    fn split_const_add(&self, id: Id) -> Option<(f64, Id)> {
+        match self.nodes[id as usize] {
+            Node::Add(p, q) => match (self.as_const(p), self.as_const(q)) {
+                (Some(c), None) => Some((c, q)),
+                (None, Some(c)) => Some((c, p)),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
     /// `c · x` for a numeric coefficient.
     pub fn scale(&mut self, c: f64, x: Id) -> Id {
         let k = self.constant(c);
@@ -142,6 +154,25 @@ impl Arena {
             (Some(x), None) if x == 0.0 => return b,
             (None, Some(y)) if y == 0.0 => return a,
             _ => {}
+        }
+        // Gather numeric constants: (x + c₁) + c₂ = x + (c₁ + c₂), (x + c₁) + y = (x + y) + c₁.
+        if let Some((c1, x)) = self.split_const_add(a) {
+            if let Some(c2) = self.as_const(b) {
+                let k = self.constant(c1 + c2);
+                return self.add(x, k);
+            }
+            let s = self.add(x, b);
+            let k = self.constant(c1);
+            return self.add(s, k);
+        }
+        if let Some((c1, x)) = self.split_const_add(b) {
+            if let Some(c2) = self.as_const(a) {
+                let k = self.constant(c1 + c2);
+                return self.add(x, k);
+            }
+            let s = self.add(a, x);
+            let k = self.constant(c1);
+            return self.add(s, k);
         }
         // Collect like terms: c₁x + c₂x = (c₁ + c₂)x.
         let (ca, xa) = self.split_coef(a);
@@ -204,12 +235,16 @@ impl Arena {
             }
             return self.intern(Node::Mul(a, b));
         }
-        // Pull numeric coefficients and signs out of products of non-constants.
-        let (ca, xa) = self.split_coef(a);
-        let (cb, xb) = self.split_coef(b);
-        if ca != 1.0 || cb != 1.0 {
-            let p = self.mul(xa, xb);
-            return self.scale(ca * cb, p);
+        // Pull signs out of products (they fold into subtractions). Numeric coefficients
+        // stay inside: `(m·x)·y` reuses `m·x` across many products, which is cheaper than
+        // re-multiplying every product by m.
+        if let Node::Neg(x) = self.node(a) {
+            let p = self.mul(x, b);
+            return self.neg(p);
+        }
+        if let Node::Neg(y) = self.node(b) {
+            let p = self.mul(a, y);
+            return self.neg(p);
         }
         let (a, b) = if a <= b { (a, b) } else { (b, a) };
         self.intern(Node::Mul(a, b))

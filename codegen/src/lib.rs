@@ -36,8 +36,7 @@ pub struct Generated {
 /// Operation counts of one generated function.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FunctionReport {
-    /// Function name (`mass_matrix`, `coriolis_matrix`, `gravity`, `momentum`,
-    /// `observer_vector`, `bias`).
+    /// Function name, one of [`FUNCTIONS`].
     pub name: String,
     /// Emitted operations.
     pub ops: optimize::OpCounts,
@@ -64,10 +63,15 @@ pub struct Report {
     pub dag_nodes: usize,
     /// Per-function operation counts, in the order above.
     pub functions: Vec<FunctionReport>,
-    /// adds + muls + negs of mass_matrix, coriolis_matrix and gravity together.
+    /// adds + muls + negs of mass_matrix, coriolis_matrix and gravity, summed over the three
+    /// separate functions.
     pub ops_mcg: usize,
-    /// adds + muls + negs of momentum and observer_vector together.
+    /// adds + muls + negs of the fused `mass_coriolis_gravity` (shared subexpressions counted once).
+    pub ops_mcg_fused: usize,
+    /// adds + muls + negs of momentum and observer_vector, summed over the two functions.
     pub ops_observer: usize,
+    /// adds + muls + negs of the fused `momentum_observer_vector`.
+    pub ops_observer_fused: usize,
     /// Wall time of the whole generation (ms).
     pub generation_ms: f64,
     /// Wall time of tracing (ms).
@@ -111,8 +115,10 @@ impl From<model::ModelError> for Error {
     }
 }
 
-/// Names and doc lines of the six emitted functions, in emission order.
-pub const FUNCTIONS: [(&str, &str); 6] = [
+/// Names and doc lines of the emitted functions, in emission order (the first six are the
+/// entry points of DESIGN/issue 2; the last two fuse them for callers that need several
+/// outputs at once, sharing trigonometry and every common subexpression).
+pub const FUNCTIONS: [(&str, &str); 8] = [
     (
         "mass_matrix",
         " Mass matrix M(q) (symmetric; upper triangle computed, mirrored).",
@@ -134,6 +140,26 @@ pub const FUNCTIONS: [(&str, &str); 6] = [
         "bias",
         " Bias forces C(q, v) v + G(q), computed without forming C.",
     ),
+    (
+        "mass_coriolis_gravity",
+        " (M, C, G) in one pass: the three matrices share trigonometry and subexpressions.",
+    ),
+    (
+        "momentum_observer_vector",
+        " (M v, Cᵀ v − G) in one pass, as the momentum observer needs them each step.",
+    ),
+];
+
+/// Output shapes of each entry of [`FUNCTIONS`] (true = nv×nv matrix, false = vector).
+const OUTPUTS: [&[bool]; 8] = [
+    &[true],
+    &[true],
+    &[false],
+    &[false],
+    &[false],
+    &[false],
+    &[true, true, false],
+    &[false, false],
 ];
 
 /// Traces, checks and emits one validated model.
@@ -147,13 +173,26 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
     let check_ms = t1.elapsed().as_secs_f64() * 1e3;
     let t2 = Instant::now();
     let flat = |m: &Vec<Vec<expr::Id>>| -> Vec<expr::Id> { m.iter().flatten().copied().collect() };
-    let roots: [Vec<expr::Id>; 6] = [
+    let mcg: Vec<expr::Id> = flat(&traced.mass)
+        .into_iter()
+        .chain(flat(&traced.coriolis))
+        .chain(traced.gravity.iter().copied())
+        .collect();
+    let po: Vec<expr::Id> = traced
+        .momentum
+        .iter()
+        .chain(&traced.observer_vector)
+        .copied()
+        .collect();
+    let roots: [Vec<expr::Id>; 8] = [
         flat(&traced.mass),
         flat(&traced.coriolis),
         traced.gravity.clone(),
         traced.momentum.clone(),
         traced.observer_vector.clone(),
         traced.bias.clone(),
+        mcg,
+        po,
     ];
     let programs: Vec<optimize::Program> = roots
         .iter()
@@ -167,7 +206,7 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             name,
             doc,
             program,
-            matrix: k < 2,
+            outputs: OUTPUTS[k],
             takes_v: k == 1 || k >= 3,
         })
         .collect();
@@ -183,6 +222,8 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         .collect();
     let ops_mcg = functions[..3].iter().map(|f| f.ops.total()).sum();
     let ops_observer = functions[3..5].iter().map(|f| f.ops.total()).sum();
+    let ops_mcg_fused = functions[6].ops.total();
+    let ops_observer_fused = functions[7].ops.total();
     Ok(Generated {
         source,
         report: Report {
@@ -195,7 +236,9 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             dag_nodes: traced.arena.len(),
             functions,
             ops_mcg,
+            ops_mcg_fused,
             ops_observer,
+            ops_observer_fused,
             generation_ms: t0.elapsed().as_secs_f64() * 1e3,
             trace_ms,
             check_ms,

@@ -179,23 +179,31 @@ struct BodyTerms {
     mass: Id,
     /// Ĵ' columns: CoM velocity (base frame) per unit primed velocity.
     j: Vec<V3>,
+    /// Their time derivatives (θ and the base's ω).
+    jdot: Vec<V3>,
     /// W' columns: body angular velocity (body frame) per unit primed velocity.
     w: Vec<V3>,
+    /// Their time derivatives (θ only: W' does not depend on R_B).
+    wdot: Vec<V3>,
     /// I W' columns.
     iw: Vec<V3>,
-    /// K' columns: Ĵ'-derivative terms, `JᵀJ̇ = Ĵ'ᵀ K'`.
-    k: Vec<V3>,
-    /// A' columns: `I Ẇ − S(I ω) W`.
-    a: Vec<V3>,
+    /// I Ẇ' columns.
+    iwdot: Vec<V3>,
+    /// ω_B × J_j.
+    wxj: Vec<V3>,
+    /// (I ω_F) × W_j.
+    hxw: Vec<V3>,
     /// CoM velocity Ĵ' v'.
     vel: V3,
-    /// Body angular velocity W' v'.
-    omega: V3,
-    /// Angular momentum I ω.
+    /// Angular momentum I ω_F.
     h: V3,
-    /// K' v'.
+    /// vel × ω_B.
+    vel_x_w: V3,
+    /// h × ω_F.
+    h_x_w: V3,
+    /// K v'.
     kv: V3,
-    /// A' v'.
+    /// A v'.
     av: V3,
 }
 
@@ -263,7 +271,11 @@ pub fn trace(model: &Model) -> Traced {
     let mut origin: Vec<V3> = Vec::with_capacity(nb); // body frame origin, base frame
     let mut wcols: Vec<Vec<V3>> = Vec::with_capacity(nb); // W' in the body's frame
     let mut axis_b: Vec<V3> = vec![[ZERO; 3]; nj]; // joint axis, base frame
-    let mut point_b: Vec<V3> = vec![[ZERO; 3]; nj]; // a point on the joint axis, base frame
+    // Body owning each joint (the joint axis passes through that body's origin).
+    let mut joint_body: Vec<usize> = vec![0; nj];
+    // o_F − o_G for every ancestor G of F (and G = F), built along the path so that the
+    // constant offsets never have to cancel symbolically.
+    let mut orel: Vec<Vec<(usize, V3)>> = Vec::with_capacity(nb);
     let mut terms: Vec<BodyTerms> = Vec::with_capacity(nb);
 
     for (f, body) in model.bodies.iter().enumerate() {
@@ -282,6 +294,12 @@ pub fn trace(model: &Model) -> Traced {
         };
         let off = o.const3(body.origin);
         let off_b = o.mv(&r_parent, off);
+        let mut rel: Vec<(usize, V3)> = vec![(f, [ZERO; 3])];
+        if let Some(p) = body.parent {
+            for &(g, d) in &orel[p] {
+                rel.push((g, o.add3(d, off_b)));
+            }
+        }
         let o_f = o.add3(o_parent, off_b);
         // Elementary rotations in order; axes of each joint in the base frame.
         let mut r_acc = r_parent;
@@ -290,7 +308,7 @@ pub fn trace(model: &Model) -> Traced {
             let c = jt.coordinate;
             let ax = o.const3(jt.axis);
             axis_b[c] = o.mv(&r_acc, ax);
-            point_b[c] = o_f;
+            joint_body[c] = f;
             let r = o.rot(jt.axis, sin[c], cos[c]);
             r_acc = o.mm(&r_acc, &r);
             locals.push(r);
@@ -324,11 +342,15 @@ pub fn trace(model: &Model) -> Traced {
             j[5] = [ZERO, ZERO, ONE];
         }
         for &c in &tree.support[f] {
-            let lever = o.sub3(s, point_b[c]);
+            // s_F − o_G = (o_F − o_G) + R_F com_F.
+            let g = joint_body[c];
+            let d = rel.iter().find(|(x, _)| *x == g).map_or([ZERO; 3], |x| x.1);
+            let lever = o.add3(d, com_b);
             j[jcol(c)] = o.cross(axis_b[c], lever);
         }
         rbf.push(r_acc);
         origin.push(o_f);
+        orel.push(rel);
         wcols.push(w.clone());
         drop(o);
 
@@ -349,65 +371,69 @@ pub fn trace(model: &Model) -> Traced {
         }
         let mut o = Ops(&mut arena);
         let mass = o.c(body.mass);
-        // ṡ relative to the base: D θ̇.
+        // ṡ relative to the base: D θ̇; the ω columns' derivative is d/dt(e_i × s) = e_i × ṡ.
         let mut sdot = [ZERO; 3];
         for &c in &tree.support[f] {
             let t = o.scale3(vel[jcol(c)], j[jcol(c)]);
             sdot = o.add3(sdot, t);
         }
-        // K' = [−S(ω)S(s) − S(ṡ), 0, S(ω)D + Ḋ].
-        let mut k = vec![[ZERO; 3]; nv];
         if floating {
-            for (i, kc) in k.iter_mut().enumerate().take(3) {
+            for (i, col) in jdot.iter_mut().enumerate().take(3) {
                 let mut e = [ZERO; 3];
                 e[i] = ONE;
-                let se = o.cross(s, e);
-                let t1 = o.cross(omega_b, se);
-                let t2 = o.cross(sdot, e);
-                let t = o.add3(t1, t2);
-                *kc = [o.0.neg(t[0]), o.0.neg(t[1]), o.0.neg(t[2])];
+                *col = o.cross(e, sdot);
             }
         }
-        for &c in &tree.support[f] {
-            let t = o.cross(omega_b, j[jcol(c)]);
-            k[jcol(c)] = o.add3(t, jdot[jcol(c)]);
-        }
-        // Angular quantities.
         let inertia = body.inertia;
         let iw: Vec<V3> = w.iter().map(|&col| o.nmv(&inertia, col)).collect();
+        let iwdot: Vec<V3> = wdot.iter().map(|&col| o.nmv(&inertia, col)).collect();
         let mut omega = [ZERO; 3];
         let mut velf = [ZERO; 3];
+        let mut jdv = [ZERO; 3];
+        let mut wdv = [ZERO; 3];
         for col in 0..nv {
             let t = o.scale3(vp[col], w[col]);
             omega = o.add3(omega, t);
             let t = o.scale3(vp[col], j[col]);
             velf = o.add3(velf, t);
+            let t = o.scale3(vp[col], jdot[col]);
+            jdv = o.add3(jdv, t);
+            let t = o.scale3(vp[col], wdot[col]);
+            wdv = o.add3(wdv, t);
         }
         let h = o.nmv(&inertia, omega);
-        let mut a = Vec::with_capacity(nv);
-        for col in 0..nv {
-            let iwd = o.nmv(&inertia, wdot[col]);
-            let hw = o.cross(h, w[col]);
-            a.push(o.sub3(iwd, hw));
-        }
-        let mut kv = [ZERO; 3];
-        let mut av = [ZERO; 3];
-        for col in 0..nv {
-            let t = o.scale3(vp[col], k[col]);
-            kv = o.add3(kv, t);
-            let t = o.scale3(vp[col], a[col]);
-            av = o.add3(av, t);
-        }
+        // Skew helpers: ω_B × J_j (translational) and h × W_j (rotational).
+        let wxj: Vec<V3> = j.iter().map(|&col| o.cross(omega_b, col)).collect();
+        let hxw: Vec<V3> = w.iter().map(|&col| o.cross(h, col)).collect();
+        // Vectors for Cᵀv and Cv without forming C:
+        //   K_i·vel = J_i·(vel × ω_B) + J̇_i·vel,  A_i·ω_F = Ẇ_i·h + W_i·(h × ω_F),
+        //   K v' = ω_B × (vel − u) + J̇ v',          A v' = I Ẇ v' − h × ω_F.
+        let vel_x_w = o.cross(velf, omega_b);
+        let h_x_w = o.cross(h, omega);
+        let u = if floating {
+            [vp[3], vp[4], vp[5]]
+        } else {
+            [ZERO; 3]
+        };
+        let rel = o.sub3(velf, u);
+        let t = o.cross(omega_b, rel);
+        let kv = o.add3(t, jdv);
+        let t = o.nmv(&inertia, wdv);
+        let av = o.sub3(t, h_x_w);
         terms.push(BodyTerms {
             mass,
             j,
+            jdot,
             w,
+            wdot,
             iw,
-            k,
-            a,
+            iwdot,
+            wxj,
+            hxw,
             vel: velf,
-            omega,
             h,
+            vel_x_w,
+            h_x_w,
             kv,
             av,
         });
@@ -422,7 +448,8 @@ pub fn trace(model: &Model) -> Traced {
     };
     let g = o.c(model.gravity);
 
-    // Primed matrices and vectors.
+    // Primed matrices and vectors. `is_u(i)`: a column of the base's linear velocity u.
+    let is_u = |i: usize| floating && (3..6).contains(&i);
     let mut mp = vec![vec![ZERO; nv]; nv];
     let mut cp = vec![vec![ZERO; nv]; nv];
     let mut gp = vec![ZERO; nv];
@@ -431,6 +458,8 @@ pub fn trace(model: &Model) -> Traced {
     let mut yp = vec![ZERO; nv]; // C' v'
     for t in &terms {
         let mj: Vec<V3> = t.j.iter().map(|&col| o.scale3(t.mass, col)).collect();
+        let kcols: Vec<V3> = (0..nv).map(|c| o.add3(t.wxj[c], t.jdot[c])).collect();
+        let acols: Vec<V3> = (0..nv).map(|c| o.sub3(t.iwdot[c], t.hxw[c])).collect();
         for i in 0..nv {
             for jx in i..nv {
                 let a = o.dot3(mj[i], t.j[jx]);
@@ -438,9 +467,14 @@ pub fn trace(model: &Model) -> Traced {
                 let s = o.0.add(a, b);
                 mp[i][jx] = o.0.add(mp[i][jx], s);
             }
+            // C'_ij = m J_i·K_j + W_i·A_j with K_j = ω_B × J_j + J̇_j (0 for u columns)
+            // and A_j = I Ẇ_j − h × W_j.
             for jx in 0..nv {
-                let a = o.dot3(mj[i], t.k[jx]);
-                let b = o.dot3(t.w[i], t.a[jx]);
+                if is_u(jx) {
+                    continue;
+                }
+                let a = o.dot3(mj[i], kcols[jx]);
+                let b = o.dot3(t.w[i], acols[jx]);
                 let s = o.0.add(a, b);
                 cp[i][jx] = o.0.add(cp[i][jx], s);
             }
@@ -452,11 +486,17 @@ pub fn trace(model: &Model) -> Traced {
             let b = o.dot3(t.w[i], t.h);
             let s = o.0.add(a, b);
             pp[i] = o.0.add(pp[i], s);
-            let mk = o.scale3(t.mass, t.k[i]);
-            let a = o.dot3(mk, t.vel);
-            let b = o.dot3(t.a[i], t.omega);
-            let s = o.0.add(a, b);
-            xp[i] = o.0.add(xp[i], s);
+            if !is_u(i) {
+                let a1 = o.dot3(t.j[i], t.vel_x_w);
+                let a2 = o.dot3(t.jdot[i], t.vel);
+                let a = o.0.add(a1, a2);
+                let a = o.0.mul(t.mass, a);
+                let b1 = o.dot3(t.wdot[i], t.h);
+                let b2 = o.dot3(t.w[i], t.h_x_w);
+                let b = o.0.add(b1, b2);
+                let s = o.0.add(a, b);
+                xp[i] = o.0.add(xp[i], s);
+            }
             let a = o.dot3(mj[i], t.kv);
             let b = o.dot3(t.w[i], t.av);
             let s = o.0.add(a, b);

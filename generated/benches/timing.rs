@@ -70,6 +70,20 @@ fn main() {
     time("bias", reps, n, |k| {
         black_box(m::bias(black_box(&st[k].0), black_box(&st[k].1)));
     });
+    let f = time("mass_coriolis_gravity (fused)", reps, n, |k| {
+        black_box(m::mass_coriolis_gravity(
+            black_box(&st[k].0),
+            black_box(&st[k].1),
+        ));
+    });
+    let g = time("momentum_observer_vector (fused)", reps, n, |k| {
+        black_box(m::momentum_observer_vector(
+            black_box(&st[k].0),
+            black_box(&st[k].1),
+        ));
+    });
+    println!("M + C + G fused                    {f:8.1} ns (target 450)");
+    println!("momentum + observer_vector fused   {g:8.1} ns (target 250)");
     println!(
         "M + C + G (sum of separate calls)  {:8.1} ns (target 450)",
         a + b + c
