@@ -22,6 +22,9 @@ pub const ESTIMATORS: [&str; 4] = [
     "regression_phase",
 ];
 
+/// An axis whose reference RMS is below this fraction of the largest axis's has no NRMSE.
+pub const DEGENERATE_FRACTION: f64 = 0.02;
+
 /// Pools squared errors over samples (all held-out conditions together) for one target.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ErrorAccumulator {
@@ -57,11 +60,23 @@ impl ErrorAccumulator {
         self.sum_sq_err.map(|s| (s / n).sqrt())
     }
 
-    /// RMSE over the RMS of the reference, per axis.
-    pub fn nrmse(&self) -> [f64; 3] {
-        let mut out = [0.0; 3];
+    /// RMS of the reference per axis (N).
+    pub fn reference_rms(&self) -> [f64; 3] {
+        let n = self.n as f64;
+        self.sum_sq_ref.map(|s| (s / n).sqrt())
+    }
+
+    /// RMSE over the RMS of the reference, per axis. `None` on an axis whose reference is
+    /// essentially zero (RMS below [`DEGENERATE_FRACTION`] of the largest axis's), where a
+    /// ratio would only measure noise: the symmetric gait's net lateral force Fy is such an axis.
+    pub fn nrmse(&self) -> [Option<f64>; 3] {
+        let rms = self.reference_rms();
+        let largest = rms.iter().copied().fold(0.0, f64::max);
+        let mut out = [None; 3];
         for (k, o) in out.iter_mut().enumerate() {
-            *o = (self.sum_sq_err[k] / self.sum_sq_ref[k]).sqrt();
+            if rms[k] > DEGENERATE_FRACTION * largest {
+                *o = Some((self.sum_sq_err[k] / self.sum_sq_ref[k]).sqrt());
+            }
         }
         out
     }
@@ -74,10 +89,14 @@ pub struct Scores {
     pub rmse_vs_truth: [f64; 3],
     /// RMSE (N) against the inertia-compensated load-cell measurement.
     pub rmse_vs_measured: [f64; 3],
-    /// NRMSE against the truth.
-    pub nrmse_vs_truth: [f64; 3],
-    /// NRMSE against the measurement.
-    pub nrmse_vs_measured: [f64; 3],
+    /// NRMSE against the truth (`null` on an axis whose truth is essentially zero).
+    pub nrmse_vs_truth: [Option<f64>; 3],
+    /// NRMSE against the measurement (`null` likewise).
+    pub nrmse_vs_measured: [Option<f64>; 3],
+    /// RMS of the truth per axis (N), the NRMSE's denominator.
+    pub rms_truth: [f64; 3],
+    /// RMS of the measurement per axis (N).
+    pub rms_measured: [f64; 3],
     /// Samples scored.
     pub samples: usize,
 }
@@ -90,6 +109,8 @@ impl Scores {
             rmse_vs_measured: vs_measured.rmse(),
             nrmse_vs_truth: vs_truth.nrmse(),
             nrmse_vs_measured: vs_measured.nrmse(),
+            rms_truth: vs_truth.reference_rms(),
+            rms_measured: vs_measured.reference_rms(),
             samples: vs_truth.len(),
         }
     }
@@ -196,16 +217,20 @@ impl Report {
                         Target::Truth => (sc.rmse_vs_truth, sc.nrmse_vs_truth),
                         Target::Measured => (sc.rmse_vs_measured, sc.nrmse_vs_measured),
                     };
+                    let pct = |x: Option<f64>| match x {
+                        Some(v) => format!("{:.1}%", 100.0 * v),
+                        None => "n/a".to_string(),
+                    };
                     let _ = writeln!(
                         s,
-                        "{:<20} {:>9.4} {:>9.4} {:>9.4}   {:>6.1}% {:>6.1}% {:>6.1}%",
+                        "{:<20} {:>9.4} {:>9.4} {:>9.4}   {:>7} {:>7} {:>7}",
                         name,
                         r[0],
                         r[1],
                         r[2],
-                        100.0 * n[0],
-                        100.0 * n[1],
-                        100.0 * n[2]
+                        pct(n[0]),
+                        pct(n[1]),
+                        pct(n[2])
                     );
                 }
             }
@@ -220,6 +245,12 @@ impl Report {
                 );
             }
         }
+        let _ = writeln!(
+            s,
+            "\nn/a: the reference is essentially zero on that axis (RMS < {:.0}% of the largest \
+             axis), e.g. the net lateral force of a symmetric wingbeat; see the RMSE instead.",
+            100.0 * DEGENERATE_FRACTION
+        );
         s
     }
 }
@@ -282,9 +313,9 @@ mod tests {
         a.add(&[-1.0, 1.0, 2.0], &[0.0, 2.0, 2.0]);
         assert_eq!(a.rmse(), [1.0, (0.5f64).sqrt(), 0.0]);
         let n = a.nrmse();
-        assert!(n[0].is_infinite());
-        assert!((n[1] - (1.0f64 / 4.0).sqrt()).abs() < 1e-15);
-        assert_eq!(n[2], 0.0);
+        assert_eq!(n[0], None, "zero reference has no NRMSE");
+        assert!((n[1].expect("defined") - (1.0f64 / 4.0).sqrt()).abs() < 1e-15);
+        assert_eq!(n[2], Some(0.0));
     }
 
     #[test]
