@@ -19,7 +19,8 @@
 //!   then push the plate the way the air moves through it;
 //! - magnitudes: ½ ρ |u⊥|² A C_L(α) and ½ ρ |u⊥|² A C_D(α), A = chord × strip width, with
 //!   Dickinson's fits C_L = 0.225 + 1.58 sin(2.13α − 7.20°), C_D = 1.92 − 1.55 cos(2.04α −
-//!   9.82°), α in degrees.
+//!   9.82°), α in degrees (evaluated through a [`CoefficientTable`], equal to the formulas to
+//!   ~1e-9).
 //!
 //! At α = 0 the fit's C_L(0) = 0.027 is applied along +n (a small discontinuity of the fit
 //! itself, since the fit is only defined on 0–90°).
@@ -43,6 +44,68 @@ pub fn lift_coefficient(alpha_deg: f64) -> f64 {
 /// Dickinson's drag coefficient, α in degrees (0–90).
 pub fn drag_coefficient(alpha_deg: f64) -> f64 {
     1.92 - 1.55 * (2.04 * alpha_deg - 9.82).to_radians().cos()
+}
+
+/// d C_L / dα (per degree).
+fn lift_slope(alpha_deg: f64) -> f64 {
+    1.58 * 2.13 * (2.13 * alpha_deg - 7.20).to_radians().cos() * std::f64::consts::PI / 180.0
+}
+
+/// d C_D / dα (per degree).
+fn drag_slope(alpha_deg: f64) -> f64 {
+    1.55 * 2.04 * (2.04 * alpha_deg - 9.82).to_radians().sin() * std::f64::consts::PI / 180.0
+}
+
+/// Step of the coefficient table (degrees).
+const TABLE_STEP_DEG: f64 = 0.5;
+/// Nodes of the coefficient table on 0–90°.
+const TABLE_NODES: usize = 181;
+
+/// Dickinson's C_L and C_D tabulated on 0–90° every 0.5° with their exact slopes, evaluated by
+/// cubic Hermite interpolation: agrees with [`lift_coefficient`] and [`drag_coefficient`] to
+/// about 1e-9 (tested) for one table lookup instead of two trigonometric calls per strip (the
+/// strips' trigonometry is most of a simulation step).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoefficientTable {
+    /// Per node: (C_L, dC_L/dα·step, C_D, dC_D/dα·step).
+    nodes: Vec<[f64; 4]>,
+}
+
+impl Default for CoefficientTable {
+    fn default() -> Self {
+        let nodes = (0..TABLE_NODES)
+            .map(|i| {
+                let a = i as f64 * TABLE_STEP_DEG;
+                [
+                    lift_coefficient(a),
+                    lift_slope(a) * TABLE_STEP_DEG,
+                    drag_coefficient(a),
+                    drag_slope(a) * TABLE_STEP_DEG,
+                ]
+            })
+            .collect();
+        CoefficientTable { nodes }
+    }
+}
+
+impl CoefficientTable {
+    /// (C_L, C_D) at α (degrees, clamped to 0–90).
+    pub fn eval(&self, alpha_deg: f64) -> (f64, f64) {
+        let x = (alpha_deg.clamp(0.0, 90.0)) / TABLE_STEP_DEG;
+        let i = (x as usize).min(TABLE_NODES - 2);
+        let t = x - i as f64;
+        let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
+        let t2 = t * t;
+        let t3 = t2 * t;
+        let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+        let h10 = t3 - 2.0 * t2 + t;
+        let h01 = -2.0 * t3 + 3.0 * t2;
+        let h11 = t3 - t2;
+        (
+            h00 * a[0] + h10 * a[1] + h01 * b[0] + h11 * b[1],
+            h00 * a[2] + h10 * a[3] + h01 * b[2] + h11 * b[3],
+        )
+    }
 }
 
 /// One blade-element strip.
@@ -81,6 +144,7 @@ pub struct Aero {
     /// All strips of all surfaces.
     pub strips: Vec<Strip>,
     nbodies: usize,
+    table: CoefficientTable,
 }
 
 /// Total aerodynamic wrench.
@@ -180,6 +244,7 @@ impl Aero {
             surfaces,
             strips,
             nbodies: model.bodies.len(),
+            table: CoefficientTable::default(),
         })
     }
 
@@ -210,12 +275,14 @@ impl Aero {
         let un = u_hat.dot(n);
         let alpha = un.abs().min(1.0).asin().to_degrees();
         let n_s = if un < 0.0 { -n } else { *n };
-        let l = n_s - u_hat * n_s.dot(&u_hat);
-        let l_norm = l.norm();
+        let l = n_s - u_hat * un.abs();
+        // |l| = cos α, since n_s and û are unit vectors and n_s·û = |un|.
+        let l_norm = (1.0 - un * un).max(0.0).sqrt();
         let q = 0.5 * self.rho * speed2 * area;
-        let mut f = u_hat * (q * drag_coefficient(alpha));
+        let (cl, cd) = self.table.eval(alpha);
+        let mut f = u_hat * (q * cd);
         if l_norm > 1e-12 {
-            f += l * (q * lift_coefficient(alpha) / l_norm);
+            f += l * (q * cl / l_norm);
         }
         f
     }
@@ -234,15 +301,30 @@ impl Aero {
         data.force.iter_mut().for_each(|x| *x = Vector3::zeros());
         data.moment.iter_mut().for_each(|x| *x = Vector3::zeros());
         let wind = Vector3::new(-wind_mps, 0.0, 0.0);
+        // Strips are stored surface by surface, so the body's frame is fetched once per run of
+        // strips on the same body.
+        let mut cur = usize::MAX;
+        let (mut r, mut s, mut n, mut vo, mut w) = (
+            nalgebra::Matrix3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+        );
         for st in &self.strips {
-            let r = &frames.rotation[st.body];
+            if st.body != cur {
+                cur = st.body;
+                r = frames.rotation[cur];
+                s = r.column(1).into_owned();
+                n = r.column(2).into_owned();
+                vo = frames.velocity[cur];
+                w = frames.omega[cur];
+            }
             let lever = r * st.point;
-            let vp = frames.velocity[st.body] + frames.omega[st.body].cross(&lever);
-            let s = r.column(1).into_owned();
-            let n = r.column(2).into_owned();
+            let vp = vo + w.cross(&lever);
             let f = self.strip_force(st.area, &(wind - vp), &s, &n);
-            data.force[st.body] += f;
-            data.moment[st.body] += lever.cross(&f);
+            data.force[cur] += f;
+            data.moment[cur] += lever.cross(&f);
         }
         for b in 0..self.nbodies {
             if data.force[b] != Vector3::zeros() || data.moment[b] != Vector3::zeros() {
@@ -276,6 +358,7 @@ mod tests {
             surfaces: vec![],
             strips: vec![],
             nbodies: 0,
+            table: CoefficientTable::default(),
         };
         // Air straight down through a horizontal plate: α = 90°, force along the air.
         let f = a.strip_force(
@@ -285,7 +368,7 @@ mod tests {
             &Vector3::z(),
         );
         let q = 0.5 * 1.225 * 4.0 * 0.01;
-        assert!((f.z + q * drag_coefficient(90.0)).abs() < 1e-12);
+        assert!((f.z + q * drag_coefficient(90.0)).abs() < 1e-11);
         assert!(f.x.abs() < 1e-12 && f.y.abs() < 1e-12);
         // Spanwise flow produces nothing.
         let f = a.strip_force(

@@ -28,6 +28,21 @@ fn dickinson_coefficients_are_pinned() {
 }
 
 #[test]
+fn coefficient_table_matches_the_formulas() {
+    let t = observer::aero::CoefficientTable::default();
+    let mut worst: f64 = 0.0;
+    for i in 0..=90_000 {
+        let a = i as f64 * 1e-3;
+        let (cl, cd) = t.eval(a);
+        worst = worst
+            .max((cl - lift_coefficient(a)).abs())
+            .max((cd - drag_coefficient(a)).abs());
+    }
+    println!("table vs formulas: {worst:e}");
+    assert!(worst < 1e-8, "{worst:e}");
+}
+
+#[test]
 fn strips_cover_the_plates_at_the_quarter_chord() {
     let model = sim_support::model();
     let aero = Aero::from_model(&model).unwrap();
@@ -68,8 +83,8 @@ fn strip_force_directions() {
     let u_hat = u.normalize();
     let drag = f.dot(&u_hat);
     let lift_dir = Vector3::new(1.0, 0.0, -1.0).normalize(); // ⟂ u, toward −n side
-    assert!((drag - q * drag_coefficient(45.0)).abs() < 1e-12);
-    assert!((f.dot(&lift_dir) - q * lift_coefficient(45.0)).abs() < 1e-12);
+    assert!((drag - q * drag_coefficient(45.0)).abs() < 1e-10 * q);
+    assert!((f.dot(&lift_dir) - q * lift_coefficient(45.0)).abs() < 1e-10 * q);
     assert!(
         f.z < 0.0,
         "the plate is pushed the way the air goes through it"

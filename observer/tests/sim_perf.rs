@@ -9,12 +9,35 @@ use observer::sim::*;
 use std::hint::black_box;
 use std::time::Instant;
 
-fn per_call(n: usize, mut f: impl FnMut(usize)) -> f64 {
-    let t0 = Instant::now();
+/// On-CPU time of this thread (ns), from /proc/thread-self/schedstat: on a loaded machine
+/// wall-clock times include waiting for a core, this does not.
+fn cpu_ns() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| {
+            s.split_whitespace()
+                .next()
+                .and_then(|x| x.parse::<f64>().ok())
+        })
+        .unwrap_or(f64::NAN)
+}
+
+/// (wall µs, cpu µs) per call.
+fn per_call(n: usize, mut f: impl FnMut(usize)) -> (f64, f64) {
+    let (t0, c0) = (Instant::now(), cpu_ns());
     for i in 0..n {
         f(i);
     }
-    t0.elapsed().as_secs_f64() / n as f64 * 1e6
+    (
+        t0.elapsed().as_secs_f64() / n as f64 * 1e6,
+        (cpu_ns() - c0) / n as f64 * 1e-3,
+    )
+}
+
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
+    let (t0, c0) = (Instant::now(), cpu_ns());
+    let out = f();
+    (out, t0.elapsed().as_secs_f64(), (cpu_ns() - c0) * 1e-9)
 }
 
 #[test]
@@ -35,27 +58,30 @@ fn timings() {
         vv[0] += i as f64 * 1e-9;
         black_box(obs.step(black_box(&q), &vv, &tau).unwrap());
     });
-    println!("observer step (momentum + observer_vector + update): {us:.3} µs");
     println!(
-        "  momentum: {:.3} µs",
+        "observer step (momentum + observer_vector + update): wall {:.3} µs, cpu {:.3} µs",
+        us.0, us.1
+    );
+    println!(
+        "  momentum: {:.3?} µs (wall, cpu)",
         per_call(n, |_| {
             black_box(aerobat::momentum(black_box(&q), black_box(&v)));
         })
     );
     println!(
-        "  observer_vector: {:.3} µs",
+        "  observer_vector: {:.3?} µs (wall, cpu)",
         per_call(n, |_| {
             black_box(aerobat::observer_vector(black_box(&q), black_box(&v)));
         })
     );
     println!(
-        "  mass_matrix: {:.3} µs",
+        "  mass_matrix: {:.3?} µs (wall, cpu)",
         per_call(n, |_| {
             black_box(A::mass_matrix(black_box(&q)));
         })
     );
     println!(
-        "  bias: {:.3} µs",
+        "  bias: {:.3?} µs (wall, cpu)",
         per_call(n, |_| {
             black_box(A::bias(black_box(&q), black_box(&v)));
         })
@@ -66,7 +92,7 @@ fn timings() {
     let mut ad = aero.data();
     let mut t = vec![0.0; 14];
     println!(
-        "  kinematics: {:.3} µs",
+        "  kinematics: {:.3?} µs (wall, cpu)",
         per_call(n, |_| kin.update(
             &mut fr,
             &q.rotation,
@@ -76,14 +102,14 @@ fn timings() {
         ))
     );
     println!(
-        "  aero evaluate: {:.3} µs",
+        "  aero evaluate: {:.3?} µs (wall, cpu)",
         per_call(n, |_| {
             black_box(aero.evaluate(&kin, &fr, 1.0, &mut ad, &mut t));
         })
     );
     let m = A::mass_matrix(&q);
     println!(
-        "  cholesky 14: {:.3} µs",
+        "  cholesky 14: {:.3?} µs (wall, cpu)",
         per_call(n, |_| {
             black_box(black_box(m).cholesky());
         })
@@ -101,37 +127,27 @@ fn timings() {
         };
         let mut sim = Simulator::<A, 8, 14>::new(&model).unwrap();
         let gait = SineGait::from_model(&model, 3.0).unwrap();
-        let t0 = Instant::now();
         let mut count = 0;
-        sim.run(&cond, &opts, &gait, |_| count += 1).unwrap();
-        println!(
-            "simulate 10 s {rig:?} ({count} samples): {:.3} s",
-            t0.elapsed().as_secs_f64()
-        );
+        let (_, wall, cpu) = timed(|| sim.run(&cond, &opts, &gait, |_| count += 1).unwrap());
+        println!("simulate 10 s {rig:?} ({count} samples): wall {wall:.3} s, cpu {cpu:.3} s");
     }
     let sensors = observer::sensors::SensorConfig::from_model(&model).unwrap();
-    let t0 = Instant::now();
-    let log = simulate_log::<A, 8, 14>(
-        &model,
-        &cond,
-        &SimOptions {
-            seconds: 10.0,
-            ..Default::default()
-        },
-        &sensors,
-        0,
-    )
-    .unwrap();
+    let opts = SimOptions {
+        seconds: 10.0,
+        ..Default::default()
+    };
+    let (log, wall, cpu) =
+        timed(|| simulate_log::<A, 8, 14>(&model, &cond, &opts, &sensors, 0).unwrap());
+    println!("simulate_log 10 s tethered with sensors: wall {wall:.3} s, cpu {cpu:.3} s");
+    let (_, wall, cpu) = timed(|| {
+        observer::estimate::estimate_log(&log, observer::estimate::Mode::LoadCell, 500.0).unwrap()
+    });
+    println!("estimate_log 10 s: wall {wall:.3} s, cpu {cpu:.3} s");
+    let path = std::env::temp_dir().join(format!("h3_perf_{}.csv", std::process::id()));
+    let (_, wall, cpu) = timed(|| log.write_atomic(&path).unwrap());
     println!(
-        "simulate_log 10 s tethered with sensors: {:.3} s",
-        t0.elapsed().as_secs_f64()
+        "write 10 s log ({} bytes): wall {wall:.3} s, cpu {cpu:.3} s",
+        std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0)
     );
-    let t0 = Instant::now();
-    let _ =
-        observer::estimate::estimate_log(&log, observer::estimate::Mode::LoadCell, 500.0).unwrap();
-    println!("estimate_log 10 s: {:.3} s", t0.elapsed().as_secs_f64());
-    let t0 = Instant::now();
-    log.write_atomic(std::path::Path::new("/tmp/h3_perf.csv"))
-        .unwrap();
-    println!("write 10 s log: {:.3} s", t0.elapsed().as_secs_f64());
+    std::fs::remove_file(&path).ok();
 }

@@ -37,11 +37,11 @@ pub use rig::{
 };
 
 use crate::aero::{Aero, AeroData, Wrench};
+use crate::gait::Gait;
 use codegen::model::Model;
 use generated::{Dynamics, FloatingConfig};
 use kinematics::{Frames, Kinematics, exp_so3, rot_y};
 use nalgebra::{SMatrix, SVector, Vector3};
-use serde_json::Value;
 use std::f64::consts::PI;
 
 /// The rig configuration.
@@ -145,55 +145,27 @@ pub trait Trajectory<const NJ: usize> {
     );
 }
 
-/// The gait of DESIGN §6 at one frequency: θ = offset + amplitude·sin(2πft + phase) (or cos).
+/// The model's gait ([`crate::gait::Gait`], DESIGN §6) at one flapping frequency.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SineGait {
-    /// Per coordinate: (offset, amplitude, phase, is_cos).
-    pub terms: Vec<(f64, f64, f64, bool)>,
+    /// The gait of the model's `gait` section.
+    pub gait: Gait,
     /// Flapping frequency (Hz).
     pub freq_hz: f64,
 }
 
 impl SineGait {
-    /// Reads the model's `gait` section (fields offset, amplitude, phase, form, or same_as).
+    /// The model's `gait` section at `freq_hz`; errors name the field.
     pub fn from_model(model: &Model, freq_hz: f64) -> Result<Self, String> {
-        let angles = model
-            .extra
-            .get("gait")
-            .and_then(|g| g.get("angles"))
-            .and_then(Value::as_object)
-            .ok_or_else(|| format!("model '{}': no 'gait.angles' section", model.name))?;
-        let mut terms = Vec::with_capacity(model.nj());
-        for c in &model.coordinates {
-            let mut entry = angles
-                .get(c)
-                .ok_or_else(|| format!("gait.angles: coordinate '{c}' is missing"))?;
-            // Follow same_as links (at most nj hops, so a cycle is an error, not a hang).
-            for _ in 0..=model.nj() {
-                match entry.get("same_as").and_then(Value::as_str) {
-                    Some(other) => {
-                        entry = angles.get(other).ok_or_else(|| {
-                            format!("gait.angles.{c}: same_as '{other}' is missing")
-                        })?
-                    }
-                    None => break,
-                }
-            }
-            let num = |k: &str| -> Result<f64, String> {
-                entry
-                    .get(k)
-                    .and_then(Value::as_f64)
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| format!("gait.angles.{c}: field '{k}' must be a finite number"))
-            };
-            let is_cos = match entry.get("form").and_then(Value::as_str).unwrap_or("sin") {
-                "sin" => false,
-                "cos" => true,
-                other => return Err(format!("gait.angles.{c}: field 'form': unknown '{other}'")),
-            };
-            terms.push((num("offset")?, num("amplitude")?, num("phase")?, is_cos));
+        let gait = Gait::from_model(model).map_err(|e| e.to_string())?;
+        if gait.len() != model.nj() {
+            return Err(format!(
+                "gait: {} angles for {} coordinates",
+                gait.len(),
+                model.nj()
+            ));
         }
-        Ok(SineGait { terms, freq_hz })
+        Ok(SineGait { gait, freq_hz })
     }
 }
 
@@ -205,16 +177,13 @@ impl<const NJ: usize> Trajectory<NJ> for SineGait {
         qd: &mut SVector<f64, NJ>,
         qdd: &mut SVector<f64, NJ>,
     ) {
-        let w = 2.0 * PI * self.freq_hz;
-        for (i, &(off, amp, ph, is_cos)) in self.terms.iter().enumerate().take(NJ) {
-            let x = w * t + ph;
-            let (s, c) = x.sin_cos();
-            // cos x = sin(x + π/2): same derivatives shifted.
-            let (s, c) = if is_cos { (c, -s) } else { (s, c) };
-            q[i] = off + amp * s;
-            qd[i] = amp * w * c;
-            qdd[i] = -amp * w * w * s;
-        }
+        self.gait.fill(
+            t,
+            self.freq_hz,
+            q.as_mut_slice(),
+            qd.as_mut_slice(),
+            qdd.as_mut_slice(),
+        );
     }
 }
 
