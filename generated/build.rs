@@ -30,7 +30,13 @@ fn write_if_changed(path: &Path, content: &str) -> Result<(), String> {
 fn run() -> Result<(), String> {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?);
     let out = PathBuf::from(std::env::var("OUT_DIR").map_err(|e| e.to_string())?);
-    let dir = manifest.join("../models");
+    // AEROBAT_MODELS_DIR points the build at another model folder (used to measure and
+    // test regeneration without touching the shipped models).
+    println!("cargo:rerun-if-env-changed=AEROBAT_MODELS_DIR");
+    let dir = match std::env::var_os("AEROBAT_MODELS_DIR") {
+        Some(d) => PathBuf::from(d),
+        None => manifest.join("../models"),
+    };
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={}", dir.display());
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)

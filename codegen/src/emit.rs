@@ -178,11 +178,11 @@ fn function_body(
     }
     // A root that is a folded negation is emitted inline as `-x`.
     let root = |id: Id| -> Result<TokenStream, String> {
-        if let Node::Neg(y) = arena.node(id) {
-            if p.folded_neg[id as usize] {
-                let y = name_of(&names, y)?;
-                return Ok(quote!(-#y));
-            }
+        if let Node::Neg(y) = arena.node(id)
+            && p.folded_neg[id as usize]
+        {
+            let y = name_of(&names, y)?;
+            return Ok(quote!(-#y));
         }
         name_of(&names, id)
     };

@@ -151,8 +151,8 @@ impl Arena {
     pub fn add(&mut self, a: Id, b: Id) -> Id {
         match (self.as_const(a), self.as_const(b)) {
             (Some(x), Some(y)) => return self.constant(x + y),
-            (Some(x), None) if x == 0.0 => return b,
-            (None, Some(y)) if y == 0.0 => return a,
+            (Some(0.0), None) => return b,
+            (None, Some(0.0)) => return a,
             _ => {}
         }
         // Gather numeric constants: (x + c₁) + c₂ = x + (c₁ + c₂), (x + c₁) + y = (x + y) + c₁.

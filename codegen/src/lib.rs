@@ -5,6 +5,8 @@
 //! dead-code removal → [`check`] identities at random states → [`emit`] Rust source.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// `!(x <= tol)` is deliberate: it also rejects NaN. Index loops mirror the matrix formulas.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod check;
 pub mod emit;

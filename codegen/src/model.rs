@@ -481,14 +481,14 @@ impl Parser<'_> {
                     "duplicate body name",
                 ));
             }
-            if let Some(p) = &b.parent {
-                if !raw.iter().any(|o| &o.body.name == p) {
-                    return Err(self.err(
-                        &format!("body '{}'", b.body.name),
-                        "parent",
-                        format!("no body is named '{p}'"),
-                    ));
-                }
+            if let Some(p) = &b.parent
+                && !raw.iter().any(|o| &o.body.name == p)
+            {
+                return Err(self.err(
+                    &format!("body '{}'", b.body.name),
+                    "parent",
+                    format!("no body is named '{p}'"),
+                ));
             }
         }
         // Topological order from the root; whatever is left over is on a cycle.

@@ -352,7 +352,6 @@ pub fn trace(model: &Model) -> Traced {
         origin.push(o_f);
         orel.push(rel);
         wcols.push(w.clone());
-        drop(o);
 
         // Time derivatives of the θ-dependent columns (exact, symbolic).
         let mut jdot = vec![[ZERO; 3]; nv];
@@ -558,7 +557,6 @@ pub fn trace(model: &Model) -> Traced {
         observer_vector = xv;
         bias = yv;
     }
-    drop(o);
     Traced {
         arena,
         vars,

@@ -1,4 +1,5 @@
 //! The traced equations against textbook closed forms, and the checker refusing wrong C.
+#![allow(clippy::needless_range_loop)]
 
 use codegen::check::{self, evaluate, state_vars};
 use codegen::expr::Id;

@@ -113,7 +113,7 @@ pub fn model(name: &str) -> Option<&'static ModelEntry> {
 #[doc(hidden)]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    const FRAC_2_PI: f64 = 6.366_197_723_675_814e-1;
+    const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
     // π/2 = PIO2_1 + PIO2_1T; PIO2_1 has 33 significant bits, so n·PIO2_1 is exact for |n| < 2^20.
     const PIO2_1: f64 = 1.570_796_326_734_125_6;
     const PIO2_1T: f64 = 6.077_100_506_506_192e-11;
@@ -131,6 +131,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     const C6: f64 = -1.135_964_755_778_819_5e-11;
     // Adding and subtracting 1.5·2^52 rounds to the nearest integer (core has no f64::round).
     const ROUND: f64 = 6_755_399_441_055_744.0;
+    // Written so that NaN also takes the fallback.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(x.abs() < 1.0e5) {
         #[cfg(feature = "std")]
         {

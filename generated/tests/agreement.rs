@@ -1,4 +1,5 @@
 //! The compiled code agrees with the generator's DAG interpreter, reproduces the textbook
+#![allow(clippy::needless_range_loop)]
 //! closed forms, and follows changes of the model file.
 
 use codegen::check::{self, Values, evaluate, state_vars};
