@@ -217,6 +217,52 @@ fn fit_side(kin: &Kinematics, f: &Frames, side: &Side, r_joints: &[f64]) -> Vect
         .unwrap_or_else(|_| SVector::zeros())
 }
 
+/// The Joints-mode map from aerodynamic joint torques to one force per side at each wing's
+/// centre of pressure (see the module documentation), for any model with `aero` surfaces.
+#[derive(Clone, Debug)]
+pub struct CopFit {
+    kin: Kinematics,
+    frames: Frames,
+    sides: Vec<Side>,
+}
+
+impl CopFit {
+    /// Finds the sides and their centres of pressure.
+    pub fn new(model: &Model) -> Result<Self, String> {
+        let kin = Kinematics::new(model);
+        let sides = sides(model, &kin)?;
+        Ok(CopFit {
+            frames: kin.frames(),
+            kin,
+            sides,
+        })
+    }
+
+    /// Each side's wing body and centre of pressure in that body's frame.
+    pub fn centres(&self) -> Vec<(usize, Vector3<f64>)> {
+        self.sides.iter().map(|s| (s.body, s.point)).collect()
+    }
+
+    /// Total force (world) of the per-side least-squares fit to the joint torques `tau_joints`
+    /// (one per coordinate) at configuration (R_B, p_B, θ) and velocity v.
+    pub fn fit(
+        &mut self,
+        rotation: &Matrix3<f64>,
+        position: &Vector3<f64>,
+        joints: &[f64],
+        v: &[f64],
+        tau_joints: &[f64],
+    ) -> Vector3<f64> {
+        self.kin
+            .update(&mut self.frames, rotation, position, joints, v);
+        let mut total = Vector3::zeros();
+        for s in &self.sides {
+            total += fit_side(&self.kin, &self.frames, s, tau_joints);
+        }
+        total
+    }
+}
+
 /// Uniform sample interval of a log's `t` column (checked to 1 %).
 pub fn sample_interval(log: &Log) -> Result<f64, LogError> {
     let t = log.require("t")?;
@@ -298,12 +344,10 @@ where
     let t = col("t")?;
     let h = sample_interval(log)?;
     let mut obs = MomentumObserver::<D, NV>::uniform(gain, 1.0 / h)?;
-    let kin = Kinematics::new(model);
-    let mut frames = kin.frames();
-    let sides = if mode == Mode::Joints {
-        sides(model, &kin)?
+    let mut cop = if mode == Mode::Joints {
+        Some(CopFit::new(model)?)
     } else {
-        Vec::new()
+        None
     };
     let n = log.len();
     let mut out = Estimate {
@@ -349,18 +393,16 @@ where
                 out.torque.push([r[0], r[1], r[2]]);
             }
             Mode::Joints => {
-                kin.update(
-                    &mut frames,
-                    &rotation,
-                    &position,
-                    joints.as_slice(),
-                    v.as_slice(),
-                );
-                let rj = &r.as_slice()[6..];
-                let mut total = Vector3::zeros();
-                for s in &sides {
-                    total += fit_side(&kin, &frames, s, rj);
-                }
+                let total = match cop.as_mut() {
+                    Some(c) => c.fit(
+                        &rotation,
+                        &position,
+                        joints.as_slice(),
+                        v.as_slice(),
+                        &r.as_slice()[6..],
+                    ),
+                    None => Vector3::zeros(),
+                };
                 out.force.push([total.x, total.y, total.z]);
                 out.torque.push([f64::NAN; 3]);
             }

@@ -151,3 +151,57 @@ fn joints_only_mode_is_reported() {
     let est = estimate_log(&clean, Mode::Joints, DEFAULT_GAIN).unwrap();
     assert!(est.torque.iter().all(|t| t.iter().all(|x| x.is_nan())));
 }
+
+/// Where the Joints-mode gap comes from: the same centre-of-pressure fit applied to the *true*
+/// aerodynamic joint torques (no observer, no noise) gives the model error of "one force per
+/// side at a fixed point"; the observer's own error on the joint rows is small next to it.
+#[test]
+fn joints_only_gap_is_the_centre_of_pressure_model() {
+    let model = sim_support::model();
+    let mut sim = Simulator::<A, 8, 14>::new(&model).unwrap();
+    let gait = SineGait::from_model(&model, COND.freq_hz).unwrap();
+    let opts = SimOptions {
+        seconds: 1.0,
+        ..Default::default()
+    };
+    let mut cop = observer::estimate::CopFit::new(&model).unwrap();
+    for (body, x) in cop.centres() {
+        println!(
+            "centre of pressure: body '{}' at {:?} (body frame)",
+            model.bodies[body].name,
+            x.as_slice()
+        );
+    }
+    let (mut se, mut st) = ([0.0; 3], [0.0; 3]);
+    let mut k = 0;
+    sim.run(&COND, &opts, &gait, |s| {
+        k += 1;
+        if k <= SKIP {
+            return;
+        }
+        let q = &s.state.q;
+        let f = cop.fit(
+            &q.rotation,
+            &q.position,
+            q.joints.as_slice(),
+            s.state.v.as_slice(),
+            &s.tau_aero.as_slice()[6..],
+        );
+        for i in 0..3 {
+            se[i] += (f[i] - s.aero.force[i]).powi(2);
+            st[i] += s.aero.force[i].powi(2);
+        }
+    })
+    .unwrap();
+    let axes: Vec<f64> = (0..3).map(|i| (se[i] / st[i]).sqrt()).collect();
+    let vec = (se.iter().sum::<f64>() / st.iter().sum::<f64>()).sqrt();
+    println!(
+        "centre-of-pressure fit on the true joint torques: NRMSE {vec:.4} (Fx {:.4}, Fz {:.4})",
+        axes[0], axes[2]
+    );
+    let clean = log(RigKind::Tethered, COND, &SensorConfig::noise_free());
+    let (_, observed) = nrmse(&clean, Mode::Joints, DEFAULT_GAIN);
+    println!("joints only through the observer, noise-free: NRMSE {observed:.4}");
+    // The fit's model error is most of the gap.
+    assert!(vec > 0.5 * observed && vec < observed + 0.05);
+}
