@@ -129,9 +129,12 @@ pub fn render_force_figure(axis_label: &str, data: &FigureData) -> Result<String
             return Err(format!("series '{label}' value {i} is not finite"));
         }
     }
+    // Round the x range out to multiples of 10 %, so samples covering 0–199.97 % show the
+    // full 0–200 % axis.
     let (x0, x1) = {
-        let (a, b) = (x[0].min(0.0), x[x.len() - 1].max(0.0));
-        if b > a { (a, b) } else { (a, a + 1.0) }
+        let a = (x[0].min(0.0) / 10.0).floor() * 10.0;
+        let b = (x[x.len() - 1].max(0.0) / 10.0).ceil() * 10.0;
+        if b > a { (a, b) } else { (a, a + 10.0) }
     };
     let (y0, y1) = y_range(series.iter().flat_map(|(_, v, _)| v.iter().copied()));
     let title = data
@@ -447,6 +450,16 @@ mod tests {
         std::fs::create_dir_all(&dir).expect("dir");
         crate::log::write_atomic(&dir.join("sample_long.svg"), svg.as_bytes()).expect("write");
         assert!(svg.contains("pitch -10°) &lt;&amp;&gt;"));
+    }
+
+    #[test]
+    fn x_axis_rounds_out_to_the_full_range() {
+        let mut d = sample();
+        let n = d.x_percent.len();
+        d.x_percent = (0..n).map(|i| 199.97 * i as f64 / (n - 1) as f64).collect();
+        let svg = render_force_figure("Fx", &d).expect("svg");
+        // plotters writes a text's content on its own line.
+        assert!(svg.contains(">\n200\n</text>"), "no 200 % tick");
     }
 
     #[test]
