@@ -8,6 +8,8 @@ use observer::reference::{Data, Reference, State};
 use observer::sim::kinematics::{Kinematics, axis_rotation};
 
 #[test]
+// C_D(0°) = 0.3927 is the design's pinned value; that it is close to π/8 is a coincidence.
+#[allow(clippy::approx_constant)]
 fn dickinson_coefficients_are_pinned() {
     let cl = [(0.0, 0.0270), (45.0, 1.8046), (90.0, 0.1010)];
     let cd = [(0.0, 0.3927), (45.0, 1.7037), (90.0, 3.4609)];

@@ -62,9 +62,9 @@ fn vacuum_load_cell_equals_inverse_dynamics() {
         let rt = s.state.q.rotation.transpose();
         let f = rt * Vector3::new(tau[3], tau[4], tau[5]);
         let expect = [-f.x, -f.y, -f.z, -tau[0], -tau[1], -tau[2]];
-        for k in 0..6 {
-            worst = worst.max((s.load_cell[k] - expect[k]).abs());
-            scale = scale.max(expect[k].abs());
+        for (lc, e) in s.load_cell.iter().zip(&expect) {
+            worst = worst.max((lc - e).abs());
+            scale = scale.max(e.abs());
         }
         // And the acceleration is consistent with the joint rows (motor torques only).
         for j in 0..8 {
