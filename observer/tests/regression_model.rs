@@ -47,6 +47,18 @@ fn same_seed_gives_identical_weights() {
 }
 
 #[test]
+fn weights_do_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool")
+            .install(|| quick(Preset::PaperMethod, FeatureSet::Phase, 21))
+    };
+    assert_eq!(run(1).mlp.params(), run(2).mlp.params());
+}
+
+#[test]
 fn single_sample_inference_equals_training_forward_pass() {
     for (preset, set) in [
         (Preset::PaperResults, FeatureSet::Phase),

@@ -158,10 +158,49 @@ fn small_gemm(
     }
 }
 
-/// Logistic sigmoid.
-#[inline]
-pub(crate) fn sigmoid(z: f64) -> f64 {
-    1.0 / (1.0 + (-z).exp())
+/// `e^x` to within about 2 ulp, branch-free so that loops over it vectorize (std's `exp` is a
+/// libm call per element; it was ~10 % of a training epoch). Range reduction
+/// `x = k ln 2 + r`, |r| ≤ ln 2 / 2, then the degree-12 Taylor polynomial of `e^r` (truncation
+/// error < 2e-16 relative) and `2^k` built from its bits. Inputs are clamped to ±708 (the
+/// sigmoid saturates long before).
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    // 1.5 · 2^52: adding it rounds to an integer held in the low mantissa bits.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let x = x.clamp(-708.0, 708.0);
+    let kf = x * std::f64::consts::LOG2_E + SHIFT;
+    let k = kf.to_bits().wrapping_sub(SHIFT.to_bits()) as i64;
+    let kr = kf - SHIFT;
+    let r = (x - kr * LN2_HI) - kr * LN2_LO;
+    const C: [f64; 13] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+    ];
+    let mut p = C[12];
+    for c in C[..12].iter().rev() {
+        p = p * r + c;
+    }
+    let scale = f64::from_bits(((k + 1023) as u64) << 52);
+    p * scale
+}
+
+/// Logistic sigmoid, through [`exp`].
+#[inline(always)]
+pub fn sigmoid(z: f64) -> f64 {
+    1.0 / (1.0 + exp(-z))
 }
 
 /// The network's parameters: layer sizes and one flat parameter vector.

@@ -297,8 +297,23 @@ impl Trained {
             let (w, bias) = self.mlp.layer(l);
             let z = &mut next[..nout];
             z.copy_from_slice(bias);
-            // z += x_i · W[i, :], row by row: contiguous, vectorizable.
-            for (xi, wrow) in cur[..nin].iter().zip(w.chunks_exact(nout)) {
+            // z += Σ_i x_i · W[i, :], four rows of W per pass over z (fewer loads and stores
+            // of z), contiguous and vectorizable; then the remaining rows one at a time.
+            let x = &cur[..nin];
+            let blocks = nin / 4;
+            for (x4, w4) in x.chunks_exact(4).zip(w.chunks_exact(4 * nout)) {
+                let (w0, rest) = w4.split_at(nout);
+                let (w1, rest) = rest.split_at(nout);
+                let (w2, w3) = rest.split_at(nout);
+                let (x0, x1, x2, x3) = (x4[0], x4[1], x4[2], x4[3]);
+                for ((((zj, a), b), c), d) in z.iter_mut().zip(w0).zip(w1).zip(w2).zip(w3) {
+                    *zj += x0 * a + x1 * b + x2 * c + x3 * d;
+                }
+            }
+            for (xi, wrow) in x[4 * blocks..]
+                .iter()
+                .zip(w[4 * blocks * nout..].chunks_exact(nout))
+            {
                 for (zj, wij) in z.iter_mut().zip(wrow) {
                     *zj += xi * wij;
                 }
