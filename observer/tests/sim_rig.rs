@@ -182,3 +182,37 @@ fn grid_generation_writes_logs_and_manifest() {
     assert!(Grid::parse("speed=1", &opts.grid).is_err());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The simulator is generic over the dynamics: with the numeric reference in place of the
+/// compiled code it produces the same trajectory and load cell (to round-off growth).
+#[test]
+fn compiled_and_reference_dynamics_simulate_alike() {
+    let model = model();
+    let gait = SineGait::from_model(&model, COND.freq_hz).unwrap();
+    for rig in [RigKind::Tethered, RigKind::Free] {
+        let opts = SimOptions {
+            rig,
+            seconds: 0.05,
+            ..Default::default()
+        };
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        Simulator::<A, 8, 14>::new(&model)
+            .unwrap()
+            .run(&COND, &opts, &gait, |s| a.push(*s))
+            .unwrap();
+        Simulator::<RefAerobat, 8, 14>::new(&model)
+            .unwrap()
+            .run(&COND, &opts, &gait, |s| b.push(*s))
+            .unwrap();
+        let mut worst: f64 = 0.0;
+        for (x, y) in a.iter().zip(&b) {
+            worst = worst.max((x.state.v - y.state.v).abs().max());
+            worst = worst.max((x.state.q.joints - y.state.q.joints).abs().max());
+            for k in 0..6 {
+                worst = worst.max((x.load_cell[k] - y.load_cell[k]).abs());
+            }
+        }
+        println!("{rig:?}: compiled vs reference, max difference {worst:e}");
+        assert!(worst < 1e-9, "{rig:?}: {worst:e}");
+    }
+}
