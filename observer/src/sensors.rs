@@ -18,11 +18,11 @@
 //!   "noise_free": false,
 //!   "load_cell": {"force_noise_n": 0.003, "torque_noise_nm": 1.5e-5,
 //!                 "force_bias_n": [0, 0, 0], "torque_bias_nm": [0, 0, 0]},
-//!   "encoder": {"counts_per_rev": 16384, "velocity_bandwidth_hz": 80}
+//!   "encoder": {"counts_per_rev": 16384, "velocity_bandwidth_hz": 40}
 //! }
 //! ```
 //!
-//! Every field is optional (defaults: 3 mN, 15 µN·m, zero bias, 16384 counts/rev, 80 Hz). `"noise_free": true` turns every sensor ideal: no noise, no bias, exact angles
+//! Every field is optional (defaults: 3 mN, 15 µN·m, zero bias, 16384 counts/rev, 40 Hz). `"noise_free": true` turns every sensor ideal: no noise, no bias, exact angles
 //! and velocities.
 
 use rand::{Rng, SeedableRng};
@@ -49,7 +49,7 @@ pub const DEFAULT_TORQUE_NOISE_NM: f64 = 15e-6;
 /// Default encoder resolution (counts per revolution; 14 bit).
 pub const DEFAULT_COUNTS_PER_REV: u64 = 16384;
 /// Default bandwidth of the velocity estimator (Hz).
-pub const DEFAULT_VELOCITY_BANDWIDTH_HZ: f64 = 80.0;
+pub const DEFAULT_VELOCITY_BANDWIDTH_HZ: f64 = 40.0;
 
 /// A 6-axis load cell: `measured = true + bias + noise`, noise white Gaussian per axis.
 ///
@@ -182,13 +182,25 @@ impl Encoder {
 /// follows a constant acceleration with zero error, so its velocity has no first-order lag.
 /// In continuous form with a triple pole at −ωn, ω̂/(sθ) = (3ωn²s + ωn³)/(s + ωn)³: for a
 /// sinusoid of frequency ω ≪ ωn the gain error is ≈ +3(ω/ωn)² and the phase lag ≈ 8(ω/ωn)³ rad,
-/// while noise above ωn is attenuated like 1/s (velocity) — far better than a raw difference.
-/// At the defaults (ωn = 2π·80 Hz, 7 kHz, 16384 counts/rev) and a 4 Hz, 1.33 rad wingbeat the
-/// measured error is: gain +0.7 %, phase lag ≈ 1 mrad (≈ 40 µs, a third of a sample), noise
-/// ≈ 0.02 rad/s RMS (see the test). The gains g are set so that the three discrete poles are
-/// exactly the continuous ones mapped by z = e^{sh}, so the behaviour does not depend on the
-/// rate. Start-up transient: about 8/ωn (16 ms at 80 Hz); start from a known state with
+/// while noise above ωn is attenuated like 1/s (velocity). The gains g are set so that the
+/// three discrete poles are exactly the continuous ones mapped by z = e^{sh}, so the behaviour
+/// does not depend on the rate. Start-up transient: about 8/ωn; start from a known state with
 /// [`VelocityEstimator::init`] to avoid it.
+///
+/// Measured on a 4 Hz, 1.33 rad wingbeat at 7 kHz and 16384 counts/rev (the test
+/// `velocity_estimator_tracks_a_wingbeat`; noise = quantized minus exact-angle response):
+///
+/// | bandwidth | gain error | phase lag | quantization noise (RMS) |
+/// |---|---|---|---|
+/// | 20 Hz | +9.7 % | 51 mrad | 0.0018 rad/s |
+/// | 40 Hz (default) | +2.8 % | 7.4 mrad (≈ 0.3 ms) | 0.0054 rad/s |
+/// | 80 Hz | +0.7 % | 0.9 mrad | 0.017 rad/s |
+/// | 160 Hz | +0.2 % | 0.1 mrad | 0.053 rad/s |
+///
+/// The default, 40 Hz, gave the smallest momentum-observer error (tethered, load-cell mode,
+/// K = 500 rad/s) in a sweep of 10–60 Hz at 3 and 4 Hz wingbeats: the observer turns velocity
+/// noise into force noise, so above ~40 Hz noise dominates and below it the lag does. For
+/// offline processing, [`zero_phase_velocity`] has no lag at all.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VelocityEstimator {
     h: f64,
@@ -309,6 +321,42 @@ fn place_poles(h: f64, target: [f64; 3]) -> [f64; 3] {
             mk[i][k] = rhs[i];
         }
         *o = det3(&mk) / d * scale[k];
+    }
+    out
+}
+
+/// Zero-phase (non-causal) joint velocity from a whole record of quantized angles, for
+/// offline processing of a log: the slope of a least-squares line (equivalently a quadratic,
+/// Savitzky–Golay) fitted over a centred window of ±`half_window` samples,
+/// `v_i = Σ k θ_{i+k} / (h Σ k²)`. It has no lag; for a sinusoid its gain is
+/// 3(sin x − x cos x)/x³ ≈ 1 − x²/10 with x = ω·half_window·h, and quantization noise is reduced
+/// by √(Σk²). Near the ends the window shrinks symmetrically (the first and last samples use
+/// a one-sided difference). Returns one velocity per angle.
+pub fn zero_phase_velocity(angles: &[f64], rate_hz: f64, half_window: usize) -> Vec<f64> {
+    let n = angles.len();
+    if n < 2 {
+        return vec![0.0; n];
+    }
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let m = half_window.min(i).min(n - 1 - i);
+        if m == 0 {
+            // End samples: one-sided first difference.
+            let d = if i == 0 {
+                angles[1] - angles[0]
+            } else {
+                angles[i] - angles[i - 1]
+            };
+            out.push(d * rate_hz);
+            continue;
+        }
+        let mut num = 0.0;
+        for k in 1..=m {
+            num += k as f64 * (angles[i + k] - angles[i - k]);
+        }
+        let mf = m as f64;
+        let sum_k2 = mf * (mf + 1.0) * (2.0 * mf + 1.0) / 3.0; // Σ_{k=−m..m} k²
+        out.push(num * rate_hz / sum_k2);
     }
     out
 }
@@ -630,8 +678,10 @@ mod tests {
         assert_eq!(Encoder::exact().quantize(0.123456789), 0.123456789);
     }
 
-    /// Fits v ≈ A cos ωt + B sin ωt; returns (gain − 1, phase lag, residual RMS, NRMSE) of the
-    /// estimate of d/dt [amp sin ωt] from quantized samples.
+    /// Runs the estimator on d/dt [amp sin ωt] sampled at 7 kHz. Returns (gain − 1, phase lag)
+    /// of the response to exact angles (fit of A cos ωt + B sin ωt), the RMS of the
+    /// quantization-induced error (quantized run minus exact run), and the NRMSE of the
+    /// quantized run against the true velocity.
     fn track_sinusoid(bw: f64, amp: f64, f: f64) -> (f64, f64, f64, f64) {
         let enc = Encoder {
             velocity_bandwidth_hz: bw,
@@ -639,37 +689,34 @@ mod tests {
         };
         let rate = 7000.0;
         let w = 2.0 * PI * f;
-        let mut est = enc.velocity_estimator(rate);
-        est.init(enc.quantize(0.0), amp * w);
+        let (mut exact, mut quant) = (enc.velocity_estimator(rate), enc.velocity_estimator(rate));
+        exact.init(0.0, amp * w);
+        quant.init(enc.quantize(0.0), amp * w);
         let n = 14_000;
-        let mut samples = Vec::with_capacity(n);
+        let (mut cc, mut ss, mut cs, mut vc, mut vs) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut noise, mut se, mut sv) = (0.0, 0.0, 0.0);
         for k in 1..=n {
             let t = k as f64 / rate;
-            samples.push((t, est.update(enc.quantize(amp * (w * t).sin())).1));
-        }
-        let (mut cc, mut ss, mut cs, mut vc, mut vs) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for &(t, v) in &samples {
+            let angle = amp * (w * t).sin();
+            let ve = exact.update(angle).1;
+            let vq = quant.update(enc.quantize(angle)).1;
             let (s, c) = (w * t).sin_cos();
             cc += c * c;
             ss += s * s;
             cs += c * s;
-            vc += v * c;
-            vs += v * s;
+            vc += ve * c;
+            vs += ve * s;
+            noise += (vq - ve).powi(2);
+            se += (vq - amp * w * c).powi(2);
+            sv += (amp * w * c).powi(2);
         }
         let det = cc * ss - cs * cs;
         let a = (vc * ss - vs * cs) / det;
         let b = (vs * cc - vc * cs) / det;
-        let (mut resid, mut se, mut sv) = (0.0, 0.0, 0.0);
-        for &(t, v) in &samples {
-            let (s, c) = (w * t).sin_cos();
-            resid += (v - a * c - b * s).powi(2);
-            se += (v - amp * w * c).powi(2);
-            sv += (amp * w * c).powi(2);
-        }
         let gain = (a * a + b * b).sqrt() / (amp * w) - 1.0;
         // v = G cos(ωt − lag) = G cos·cos lag + G sin·sin lag, so lag = atan2(B, A).
         let lag = b.atan2(a);
-        (gain, lag, (resid / n as f64).sqrt(), (se / sv).sqrt())
+        (gain, lag, (noise / n as f64).sqrt(), (se / sv).sqrt())
     }
 
     /// The velocity estimator tracks a wing-like sinusoid from quantized angles with the gain,
@@ -677,11 +724,15 @@ mod tests {
     #[test]
     fn velocity_estimator_tracks_a_wingbeat() {
         let (gain, lag, noise, nrmse) = track_sinusoid(DEFAULT_VELOCITY_BANDWIDTH_HZ, 1.33, 4.0);
-        // Theory: +3(ω/ωn)² = +0.75 %, lag 8(ω/ωn)³ = 1.0 mrad.
-        assert!((gain - 0.0075).abs() < 0.001, "gain error {gain}");
-        assert!(lag > 0.0 && lag < 1.5e-3, "lag {lag}");
-        assert!(noise < 0.03, "noise {noise}");
-        assert!(nrmse < 0.01, "NRMSE {nrmse}");
+        // Theory at 40 Hz: +3(ω/ωn)² = +3 %, lag 8(ω/ωn)³ = 8 mrad (higher-order terms lower
+        // both a little: measured +2.8 %, 7.4 mrad).
+        assert!((gain - 0.028).abs() < 0.002, "gain error {gain}");
+        assert!(lag > 0.006 && lag < 0.009, "lag {lag}");
+        assert!(noise < 0.007, "noise {noise}");
+        assert!(nrmse < 0.035, "NRMSE {nrmse}");
+        // Bandwidth trades lag for noise.
+        let (g80, l80, n80, _) = track_sinusoid(80.0, 1.33, 4.0);
+        assert!((g80 - 0.0075).abs() < 0.001 && l80 < 1.5e-3 && n80 > 2.0 * noise);
         // A raw finite difference (centred on its half-sample delay) is far noisier.
         let enc = Encoder::default();
         let (amp, w, rate) = (1.33, 2.0 * PI * 4.0, 7000.0);
@@ -694,7 +745,10 @@ mod tests {
             sv += truth * truth;
             prev = q;
         }
-        assert!((fe / sv).sqrt() > 5.0 * nrmse);
+        // Its error is almost all quantization noise (≈ Δ·rate/√6 ≈ 1.1 rad/s RMS).
+        let fd_rms = (fe / 14_000.0).sqrt();
+        assert!(fd_rms > 0.5 && fd_rms > 50.0 * noise, "difference {fd_rms}");
+        assert!((fe / sv).sqrt() > nrmse);
     }
 
     /// Pole placement: the discrete closed loop has the triple pole e^{−ωn h}, and a constant
@@ -722,6 +776,37 @@ mod tests {
         }
         let truth = 2.5 + 8.0 * (n as f64 / 7000.0);
         assert!((v - truth).abs() < 1e-8, "{v} vs {truth}");
+    }
+
+    #[test]
+    fn zero_phase_velocity_has_no_lag() {
+        let enc = Encoder::default();
+        let (amp, w, rate) = (1.33, 2.0 * PI * 4.0, 7000.0);
+        let n = 14_000;
+        let angles: Vec<f64> = (0..n)
+            .map(|k| enc.quantize(amp * (w * k as f64 / rate).sin()))
+            .collect();
+        let m = 35;
+        let v = zero_phase_velocity(&angles, rate, m);
+        assert_eq!(v.len(), n);
+        // Interior: gain 3(sin x − x cos x)/x³, no phase shift, small noise.
+        let x = w * m as f64 / rate;
+        let gain = 3.0 * (x.sin() - x * x.cos()) / x.powi(3);
+        let (mut se, mut sv) = (0.0, 0.0);
+        for (k, vk) in v.iter().enumerate().take(n - m).skip(m) {
+            let truth = gain * amp * w * (w * k as f64 / rate).cos();
+            se += (vk - truth).powi(2);
+            sv += truth * truth;
+        }
+        let rms = (se / (n - 2 * m) as f64).sqrt();
+        assert!(rms < 0.01, "noise {rms}");
+        assert!((se / sv).sqrt() < 5e-4);
+        // Exact on a line, including the ends.
+        let line: Vec<f64> = (0..50).map(|k| 0.2 + 3.0 * k as f64 / rate).collect();
+        for vk in zero_phase_velocity(&line, rate, 10) {
+            assert!((vk - 3.0).abs() < 1e-9, "{vk}");
+        }
+        assert_eq!(zero_phase_velocity(&[1.0], rate, 3), vec![0.0]);
     }
 
     #[test]
