@@ -82,7 +82,11 @@ fn function_body(
     t: &Traced,
     spec: &FunctionSpec<'_>,
     consts: &HashMap<Id, Ident>,
-) -> Result<TokenStream, String> {
+    chunk: bool,
+) -> Result<(TokenStream, Vec<TokenStream>), String> {
+    if chunk {
+        return chunked_body(t, spec, consts);
+    }
     let arena = &t.arena;
     let p = spec.program;
     let mut names: HashMap<Id, TokenStream> = HashMap::new();
@@ -214,7 +218,299 @@ fn function_body(
     } else {
         quote!((#(#parts),*))
     };
-    Ok(quote! { #(#stmts)* #ret })
+    Ok((quote! { #(#stmts)* #ret }, Vec::new()))
+}
+
+/// Functions with more `let`s than this are split into chunks in debug builds: rustc 1.95
+/// overflows its stack on long generated functions at opt-level 0 (chain12's 3,300-let
+/// `momentum` did, even with line-tables-only debug info). Optimized builds get the
+/// unchunked function (`#[cfg(not(debug_assertions))]`) up to [`RELEASE_CHUNK_LIMIT`].
+pub const CHUNK_LIMIT: usize = 1000;
+/// Above this many `let`s the function is chunked in every profile (compile time at O3).
+pub const RELEASE_CHUNK_LIMIT: usize = 4000;
+/// Statements per chunk (1500 still overflowed rustc's stack in a dev build of chain12; 500 does not).
+pub const CHUNK_SIZE: usize = 500;
+
+fn var_access(kind: VarKind) -> TokenStream {
+    match kind {
+        VarKind::Rot(i, j) => {
+            let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+            quote!(q.rotation.data.0[#j][#i])
+        }
+        VarKind::Pos(i) => {
+            let i = Literal::usize_unsuffixed(i);
+            quote!(q.position.data.0[0][#i])
+        }
+        VarKind::Theta(c) => {
+            let c = Literal::usize_unsuffixed(c);
+            quote!(q.joints.data.0[0][#c])
+        }
+        VarKind::Vel(i) => {
+            let i = Literal::usize_unsuffixed(i);
+            quote!(v.data.0[0][#i])
+        }
+    }
+}
+
+/// The operands a scheduled node reads (a folded negation is read through).
+fn operands(arena: &Arena, p: &Program, id: Id) -> Vec<Id> {
+    let through = |x: Id| match arena.node(x) {
+        Node::Neg(y) if p.folded_neg[x as usize] => y,
+        _ => x,
+    };
+    match arena.node(id) {
+        Node::Add(a, b) => vec![through(a), through(b)],
+        Node::Mul(a, b) => vec![a, b],
+        Node::Neg(a) => vec![a],
+        _ => vec![],
+    }
+}
+
+/// Right-hand side of one scheduled node, given how to name its operands.
+fn let_rhs(
+    arena: &Arena,
+    p: &Program,
+    id: Id,
+    name: &dyn Fn(Id) -> Result<TokenStream, String>,
+) -> Result<TokenStream, String> {
+    Ok(match arena.node(id) {
+        Node::Add(a, b) => {
+            let folded = |x: Id| match arena.node(x) {
+                Node::Neg(y) if p.folded_neg[x as usize] => Some(y),
+                _ => None,
+            };
+            if let Some(y) = folded(b) {
+                let (a, y) = (name(a)?, name(y)?);
+                quote!(#a - #y)
+            } else if let Some(y) = folded(a) {
+                let (b, y) = (name(b)?, name(y)?);
+                quote!(#b - #y)
+            } else {
+                let (a, b) = (name(a)?, name(b)?);
+                quote!(#a + #b)
+            }
+        }
+        Node::Mul(a, b) => {
+            let (a, b) = (name(a)?, name(b)?);
+            quote!(#a * #b)
+        }
+        Node::Neg(a) => {
+            let a = name(a)?;
+            quote!(-#a)
+        }
+        other => return Err(format!("internal: unexpected scheduled node {other:?}")),
+    })
+}
+
+/// A long function split into chunks, each in its own module, passing
+/// the values that cross chunk boundaries through one fixed-size register array.
+fn chunked_body(
+    t: &Traced,
+    spec: &FunctionSpec<'_>,
+    consts: &HashMap<Id, Ident>,
+) -> Result<(TokenStream, Vec<TokenStream>), String> {
+    let arena = &t.arena;
+    let p = spec.program;
+    let nchunks = p.lets.len().div_ceil(CHUNK_SIZE);
+    let mut def: HashMap<Id, (usize, usize)> = HashMap::new(); // id → (chunk, let number)
+    for (n, &id) in p.lets.iter().enumerate() {
+        def.insert(id, (n / CHUNK_SIZE, n));
+    }
+    let is_trig = |id: Id| matches!(arena.node(id), Node::Sin(_) | Node::Cos(_));
+    // Registers: lets used outside their chunk, trig values used in chunks.
+    let mut reg: HashMap<Id, usize> = HashMap::new();
+    let mut order: Vec<Id> = Vec::new();
+    let mut need = |id: Id, reg: &mut HashMap<Id, usize>| {
+        if !reg.contains_key(&id) {
+            reg.insert(id, order.len());
+            order.push(id);
+        }
+    };
+    for (n, &id) in p.lets.iter().enumerate() {
+        let k = n / CHUNK_SIZE;
+        for o in operands(arena, p, id) {
+            if is_trig(o) || def.get(&o).is_some_and(|&(c, _)| c != k) {
+                need(o, &mut reg);
+            }
+        }
+    }
+    let root_operand = |id: Id| match arena.node(id) {
+        Node::Neg(y) if p.folded_neg[id as usize] => y,
+        _ => id,
+    };
+    for &r in &p.roots {
+        let o = root_operand(r);
+        if def.contains_key(&o) {
+            need(o, &mut reg);
+        }
+    }
+    let nreg = Literal::usize_unsuffixed(order.len());
+    let reg_lit = |id: Id| Literal::usize_unsuffixed(reg[&id]);
+    let base_name = |id: Id| -> Option<TokenStream> {
+        if arena.as_const(id) == Some(0.0) {
+            return Some(quote!(0.0));
+        }
+        if let Some(k) = consts.get(&id) {
+            return Some(quote!(#k));
+        }
+        match arena.node(id) {
+            Node::Var(k) => {
+                let i = var_ident(t.vars[k as usize]);
+                Some(quote!(#i))
+            }
+            Node::Sin(k) => {
+                let i = format_ident!("s{}", k);
+                Some(quote!(#i))
+            }
+            Node::Cos(k) => {
+                let i = format_ident!("c{}", k);
+                Some(quote!(#i))
+            }
+            _ => None,
+        }
+    };
+    let sig_v = if spec.takes_v {
+        quote!(v: &SVector<f64, NV>,)
+    } else {
+        quote!()
+    };
+    let call_v = if spec.takes_v { quote!(v,) } else { quote!() };
+    let unused = if spec.takes_v {
+        quote!(let _ = (q, v);)
+    } else {
+        quote!(let _ = q;)
+    };
+    let mut items = Vec::new();
+    let mut calls = Vec::new();
+    for k in 0..nchunks {
+        let lets = &p.lets[k * CHUNK_SIZE..((k + 1) * CHUNK_SIZE).min(p.lets.len())];
+        let mut stmts = Vec::new();
+        let mut vars: Vec<u32> = Vec::new();
+        let mut imports: Vec<Id> = Vec::new();
+        for &id in lets {
+            for o in operands(arena, p, id) {
+                match arena.node(o) {
+                    Node::Var(vk) if !vars.contains(&vk) => vars.push(vk),
+                    _ if is_trig(o) || def.get(&o).is_some_and(|&(c, _)| c != k) => {
+                        if !imports.contains(&o) {
+                            imports.push(o);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        vars.sort_unstable();
+        for vk in vars {
+            let kind = t.vars[vk as usize];
+            let ident = var_ident(kind);
+            let access = var_access(kind);
+            stmts.push(quote! { let #ident = #access; });
+        }
+        let local = |id: Id| -> TokenStream {
+            match def.get(&id) {
+                Some(&(_, n)) => {
+                    let i = format_ident!("t{}", n);
+                    quote!(#i)
+                }
+                None => base_name(id).unwrap_or_else(|| quote!(0.0)),
+            }
+        };
+        for &o in &imports {
+            let i = reg_lit(o);
+            let name = local(o);
+            stmts.push(quote! { let #name = r[#i]; });
+        }
+        for &id in lets {
+            let name = local(id);
+            let rhs = let_rhs(arena, p, id, &|x| {
+                if def.contains_key(&x) || base_name(x).is_some() {
+                    Ok(local(x))
+                } else {
+                    Err(format!("internal: operand {x} has no name"))
+                }
+            })?;
+            stmts.push(quote! { let #name = #rhs; });
+            if reg.contains_key(&id) {
+                let i = reg_lit(id);
+                stmts.push(quote! { r[#i] = #name; });
+            }
+        }
+        let m = format_ident!("{}_chunk{}", spec.name, k);
+        items.push(quote! {
+            mod #m {
+                use super::*;
+                // Not forced inline: a debug build keeps the chunks apart (short functions for
+                // rustc), while an optimized build may merge them back.
+                pub(super) fn run(q: &Config, #sig_v r: &mut [f64; #nreg]) {
+                    #unused
+                    #(#stmts)*
+                }
+            }
+        });
+        calls.push(quote! { #m::run(q, #call_v &mut r); });
+    }
+    // Main function: inputs, trigonometry into registers, the chunks, then the outputs.
+    let mut stmts = Vec::new();
+    for &vk in &p.vars {
+        let kind = t.vars[vk as usize];
+        let ident = var_ident(kind);
+        let access = var_access(kind);
+        stmts.push(quote! { let #ident = #access; });
+    }
+    for &vk in &p.trig_vars {
+        let th = var_ident(t.vars[vk as usize]);
+        let (s, c) = (format_ident!("s{}", vk), format_ident!("c{}", vk));
+        stmts.push(quote! { let (#s, #c) = crate::sin_cos(#th); });
+    }
+    stmts.push(quote! { let mut r = [0.0f64; #nreg]; });
+    for &id in &order {
+        if is_trig(id) {
+            let i = reg_lit(id);
+            let name = base_name(id).unwrap_or_else(|| quote!(0.0));
+            stmts.push(quote! { r[#i] = #name; });
+        }
+    }
+    stmts.extend(calls);
+    let out = |id: Id| -> Result<TokenStream, String> {
+        let o = root_operand(id);
+        let x = if def.contains_key(&o) {
+            let i = reg_lit(o);
+            quote!(r[#i])
+        } else {
+            base_name(o).ok_or_else(|| format!("internal: root {o} has no name"))?
+        };
+        Ok(if o != id { quote!(-#x) } else { x })
+    };
+    let nv = t.nv;
+    let mut parts = Vec::new();
+    let mut at = 0usize;
+    for &is_matrix in spec.outputs {
+        if is_matrix {
+            let mut cols = Vec::with_capacity(nv);
+            for c in 0..nv {
+                let entries: Vec<TokenStream> = (0..nv)
+                    .map(|r| out(p.roots[at + r * nv + c]))
+                    .collect::<Result<_, _>>()?;
+                cols.push(quote!([#(#entries),*]));
+            }
+            parts.push(quote!(SMatrix::from_array_storage(ArrayStorage([#(#cols),*]))));
+            at += nv * nv;
+        } else {
+            let entries: Vec<TokenStream> = p.roots[at..at + nv]
+                .iter()
+                .map(|&r| out(r))
+                .collect::<Result<_, _>>()?;
+            parts.push(quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]]))));
+            at += nv;
+        }
+    }
+    let ret = if parts.len() == 1 {
+        parts.remove(0)
+    } else {
+        quote!((#(#parts),*))
+    };
+    Ok((quote! { #(#stmts)* #ret }, items))
 }
 
 fn counts_doc(c: &OpCounts) -> String {
@@ -249,46 +545,64 @@ pub fn emit_module(
     };
     let mut fns = Vec::new();
     for f in functions {
-        let body = function_body(t, f, &consts)?;
-        let ident = format_ident!("{}", f.name);
-        let doc1 = f.doc;
-        let doc2 = counts_doc(&f.program.counts);
-        let tys: Vec<TokenStream> = f
-            .outputs
-            .iter()
-            .map(|&m| {
-                if m {
-                    quote!(SMatrix<f64, NV, NV>)
-                } else {
-                    quote!(SVector<f64, NV>)
-                }
-            })
-            .collect();
-        let ret = if tys.len() == 1 {
-            tys[0].clone()
+        let lets = f.program.lets.len();
+        // (cfg attribute, chunked?) variants to emit.
+        let variants: Vec<(TokenStream, bool)> = if lets <= CHUNK_LIMIT {
+            vec![(quote!(), false)]
+        } else if lets <= RELEASE_CHUNK_LIMIT {
+            vec![
+                (quote!(#[cfg(not(debug_assertions))]), false),
+                (quote!(#[cfg(debug_assertions)]), true),
+            ]
         } else {
-            quote!((#(#tys),*))
+            vec![(quote!(), true)]
         };
-        let args = if f.takes_v {
-            quote!(q: &Config, v: &SVector<f64, NV>)
-        } else {
-            quote!(q: &Config)
-        };
-        let allow_unused = if f.takes_v {
-            quote!(let _ = (q, v);)
-        } else {
-            quote!(let _ = q;)
-        };
-        fns.push(quote! {
-            #[doc = #doc1]
-            #[doc = ""]
-            #[doc = #doc2]
-            #[inline]
-            pub fn #ident(#args) -> #ret {
-                #allow_unused
-                #body
+        for (cfg, chunk) in variants {
+            let (body, chunks) = function_body(t, f, &consts, chunk)?;
+            for c in chunks {
+                fns.push(quote! { #cfg #c });
             }
-        });
+            let ident = format_ident!("{}", f.name);
+            let doc1 = f.doc;
+            let doc2 = counts_doc(&f.program.counts);
+            let tys: Vec<TokenStream> = f
+                .outputs
+                .iter()
+                .map(|&m| {
+                    if m {
+                        quote!(SMatrix<f64, NV, NV>)
+                    } else {
+                        quote!(SVector<f64, NV>)
+                    }
+                })
+                .collect();
+            let ret = if tys.len() == 1 {
+                tys[0].clone()
+            } else {
+                quote!((#(#tys),*))
+            };
+            let args = if f.takes_v {
+                quote!(q: &Config, v: &SVector<f64, NV>)
+            } else {
+                quote!(q: &Config)
+            };
+            let allow_unused = if f.takes_v {
+                quote!(let _ = (q, v);)
+            } else {
+                quote!(let _ = q;)
+            };
+            fns.push(quote! {
+                #[doc = #doc1]
+                #[doc = ""]
+                #[doc = #doc2]
+                #cfg
+                #[inline]
+                pub fn #ident(#args) -> #ret {
+                    #allow_unused
+                    #body
+                }
+            });
+        }
     }
     // Slice adapters for the runtime registry.
     let q_idx: Vec<Literal> = (0..nq_val).map(Literal::usize_unsuffixed).collect();
@@ -433,7 +747,7 @@ pub fn emit_module(
     for f in functions {
         let c = f.program.counts;
         header.push_str(&format!(
-            "//   {:<16} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos\n",
+            "//   {:<26} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos\n",
             f.name, c.adds, c.muls, c.negs, c.trig
         ));
     }

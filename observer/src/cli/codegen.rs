@@ -51,7 +51,7 @@ pub fn run(args: Args) -> CliResult {
     );
     for f in &r.functions {
         println!(
-            "  {:<16} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos",
+            "  {:<26} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos",
             f.name, f.ops.adds, f.ops.muls, f.ops.negs, f.ops.trig
         );
     }
