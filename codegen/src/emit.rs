@@ -321,8 +321,8 @@ fn chunked_body(
     let mut reg: HashMap<Id, usize> = HashMap::new();
     let mut order: Vec<Id> = Vec::new();
     let mut need = |id: Id, reg: &mut HashMap<Id, usize>| {
-        if !reg.contains_key(&id) {
-            reg.insert(id, order.len());
+        if let std::collections::hash_map::Entry::Vacant(e) = reg.entry(id) {
+            e.insert(order.len());
             order.push(id);
         }
     };
@@ -391,10 +391,10 @@ fn chunked_body(
             for o in operands(arena, p, id) {
                 match arena.node(o) {
                     Node::Var(vk) if !vars.contains(&vk) => vars.push(vk),
-                    _ if is_trig(o) || def.get(&o).is_some_and(|&(c, _)| c != k) => {
-                        if !imports.contains(&o) {
-                            imports.push(o);
-                        }
+                    _ if (is_trig(o) || def.get(&o).is_some_and(|&(c, _)| c != k))
+                        && !imports.contains(&o) =>
+                    {
+                        imports.push(o);
                     }
                     _ => {}
                 }
