@@ -225,6 +225,25 @@ impl Log {
         Ok(())
     }
 
+    /// Replaces the values of an existing column (same length, finite, `t` increasing). The log
+    /// is unchanged on error.
+    pub fn set_column(&mut self, name: &str, values: Vec<f64>) -> Result<(), LogError> {
+        let i = *self.index.get(name).ok_or_else(|| {
+            LogError::new(MEMORY, None, Some(name), "no such column to replace".into())
+        })?;
+        if values.len() != self.len {
+            return Err(LogError::new(
+                MEMORY,
+                None,
+                Some(name),
+                format!("has {} values, expected {}", values.len(), self.len),
+            ));
+        }
+        check_column(name, &values, MEMORY)?;
+        self.data[i] = values;
+        Ok(())
+    }
+
     /// Appends one sample. `row` holds one value per column, in the order of
     /// [`Log::columns`]. Rejects a wrong length, a non-finite value, or a `t` that does not
     /// increase; the log is unchanged on error.
@@ -799,7 +818,15 @@ mod tests {
         assert!(Log::from_columns(vec![("t".into(), vec![1.0, 0.0])]).is_err());
         let mut log = Log::default();
         log.add_column("t", vec![0.0, 1.0]).expect("ok");
-        assert!(log.add_column("x", vec![0.0]).is_err());
+        log.add_column("x", vec![5.0, 6.0]).expect("ok");
+        log.set_column("x", vec![7.0, 8.0]).expect("ok");
+        assert_eq!(log.column("x"), Some(&[7.0, 8.0][..]));
+        assert!(log.set_column("x", vec![1.0]).is_err());
+        assert!(log.set_column("x", vec![1.0, f64::INFINITY]).is_err());
+        assert!(log.set_column("t", vec![1.0, 1.0]).is_err());
+        assert!(log.set_column("y", vec![1.0, 2.0]).is_err());
+        assert_eq!(log.column("x"), Some(&[7.0, 8.0][..]));
+        assert!(log.add_column("z", vec![0.0]).is_err());
         assert!(log.add_column("t", vec![0.0, 2.0]).is_err());
     }
 

@@ -18,11 +18,14 @@
 //!   "noise_free": false,
 //!   "load_cell": {"force_noise_n": 0.003, "torque_noise_nm": 1.5e-5,
 //!                 "force_bias_n": [0, 0, 0], "torque_bias_nm": [0, 0, 0]},
-//!   "encoder": {"counts_per_rev": 16384, "velocity_bandwidth_hz": 40}
+//!   "encoder": {"counts_per_rev": 16384, "velocity_bandwidth_hz": 40,
+//!               "velocity": "tracking", "zero_phase_half_window_s": 0.007}
 //! }
 //! ```
 //!
-//! Every field is optional (defaults: 3 mN, 15 µN·m, zero bias, 16384 counts/rev, 40 Hz). `"noise_free": true` turns every sensor ideal: no noise, no bias, exact angles
+//! Every field is optional (defaults: 3 mN, 15 µN·m, zero bias, 16384 counts/rev, 40 Hz,
+//! `"velocity": "tracking"`). `"velocity": "zero_phase"` estimates the logged velocities
+//! offline instead (see [`VelocityMethod`]; the window setting is only allowed with it). `"noise_free": true` turns every sensor ideal: no noise, no bias, exact angles
 //! and velocities.
 
 use rand::{Rng, SeedableRng};
@@ -114,13 +117,34 @@ pub struct Encoder {
     pub counts_per_rev: u64,
     /// Bandwidth of the velocity estimator (Hz), see [`VelocityEstimator`].
     pub velocity_bandwidth_hz: f64,
+    /// How logged velocities are estimated: online (causal tracker) or offline (zero-phase).
+    pub velocity: VelocityMethod,
 }
+
+/// How the joint velocities of a log are estimated from the quantized angles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum VelocityMethod {
+    /// Online, causal: the [`VelocityEstimator`] tracker, as a real-time controller would.
+    Tracking,
+    /// Offline, non-causal: [`zero_phase_velocity`] over ±`half_window_s` seconds, applied to
+    /// a whole recorded log by [`Encoder::apply_offline_velocity`].
+    ZeroPhase {
+        /// Half-width of the centred window (s).
+        half_window_s: f64,
+    },
+}
+
+/// Default half-width of the zero-phase window (s): ±7 ms, i.e. ±49 samples at 7 kHz. In a
+/// sweep (3 and 4 Hz wingbeats, K = 500 rad/s) ±50 samples brought the load-cell observer's
+/// error down to that with exact encoders.
+pub const DEFAULT_ZERO_PHASE_HALF_WINDOW_S: f64 = 0.007;
 
 impl Default for Encoder {
     fn default() -> Self {
         Encoder {
             counts_per_rev: DEFAULT_COUNTS_PER_REV,
             velocity_bandwidth_hz: DEFAULT_VELOCITY_BANDWIDTH_HZ,
+            velocity: VelocityMethod::Tracking,
         }
     }
 }
@@ -157,6 +181,30 @@ impl Encoder {
         }
         let step = self.step();
         (angle / step).round() * step
+    }
+
+    /// With [`VelocityMethod::ZeroPhase`] (and a quantizing encoder), replaces every
+    /// `qd_NAME` column of a recorded log by the zero-phase estimate from its `q_NAME` column;
+    /// returns whether it did. With `Tracking` or an exact encoder the log is left as it is.
+    pub fn apply_offline_velocity(
+        &self,
+        log: &mut crate::log::Log,
+        coordinates: &[String],
+        rate_hz: f64,
+    ) -> Result<bool, crate::log::LogError> {
+        let VelocityMethod::ZeroPhase { half_window_s } = self.velocity else {
+            return Ok(false);
+        };
+        if self.is_exact() {
+            return Ok(false);
+        }
+        let m = (half_window_s * rate_hz).round().max(1.0) as usize;
+        for c in coordinates {
+            let q = log.require(&crate::log::q_column(c))?;
+            let v = zero_phase_velocity(q, rate_hz, m);
+            log.set_column(&crate::log::qd_column(c), v)?;
+        }
+        Ok(true)
     }
 
     /// A velocity estimator for this encoder sampled at `rate_hz`.
@@ -514,7 +562,16 @@ impl SensorConfig {
         if let Some(enc) = obj.get("encoder") {
             let p = "sensors.encoder";
             let o = as_object(enc, p)?;
-            check_keys(o, p, &["counts_per_rev", "velocity_bandwidth_hz"])?;
+            check_keys(
+                o,
+                p,
+                &[
+                    "counts_per_rev",
+                    "velocity_bandwidth_hz",
+                    "velocity",
+                    "zero_phase_half_window_s",
+                ],
+            )?;
             if let Some(v) = o.get("counts_per_rev") {
                 let f = "sensors.encoder.counts_per_rev";
                 cfg.encoder.counts_per_rev = v
@@ -524,6 +581,29 @@ impl SensorConfig {
             if let Some(v) = o.get("velocity_bandwidth_hz") {
                 cfg.encoder.velocity_bandwidth_hz =
                     positive(v, "sensors.encoder.velocity_bandwidth_hz")?;
+            }
+            let half_window_s = match o.get("zero_phase_half_window_s") {
+                Some(v) => positive(v, "sensors.encoder.zero_phase_half_window_s")?,
+                None => DEFAULT_ZERO_PHASE_HALF_WINDOW_S,
+            };
+            match o.get("velocity").map(|v| v.as_str()) {
+                None | Some(Some("tracking")) => {
+                    if o.contains_key("zero_phase_half_window_s") {
+                        return Err(cfg_err(
+                            "sensors.encoder.zero_phase_half_window_s",
+                            "only used with \"velocity\": \"zero_phase\"",
+                        ));
+                    }
+                }
+                Some(Some("zero_phase")) => {
+                    cfg.encoder.velocity = VelocityMethod::ZeroPhase { half_window_s };
+                }
+                Some(_) => {
+                    return Err(cfg_err(
+                        "sensors.encoder.velocity",
+                        "must be \"tracking\" (online) or \"zero_phase\" (offline)",
+                    ));
+                }
             }
         }
         if let Some(v) = obj.get("noise_free") {
@@ -810,6 +890,47 @@ mod tests {
     }
 
     #[test]
+    fn offline_velocity_replaces_qd_columns() {
+        let rate = 7000.0;
+        let enc = Encoder::default();
+        let coords = vec!["a".to_string()];
+        let t: Vec<f64> = (0..200).map(|k| k as f64 / rate).collect();
+        let q: Vec<f64> = t.iter().map(|&t| enc.quantize(2.0 * t)).collect();
+        let make = || {
+            crate::log::Log::from_columns(vec![
+                ("t".into(), t.clone()),
+                ("q_a".into(), q.clone()),
+                ("qd_a".into(), vec![0.0; t.len()]),
+            ])
+            .expect("log")
+        };
+        let mut log = make();
+        assert!(
+            !enc.apply_offline_velocity(&mut log, &coords, rate)
+                .expect("ok")
+        );
+        assert_eq!(log, make());
+        let zp = Encoder {
+            velocity: VelocityMethod::ZeroPhase {
+                half_window_s: 0.007,
+            },
+            ..Encoder::default()
+        };
+        assert!(
+            zp.apply_offline_velocity(&mut log, &coords, rate)
+                .expect("ok")
+        );
+        assert_eq!(
+            log.column("qd_a").expect("qd"),
+            zero_phase_velocity(&q, rate, 49).as_slice()
+        );
+        let e = zp
+            .apply_offline_velocity(&mut log, &["b".to_string()], rate)
+            .expect_err("no q_b");
+        assert_eq!(e.column.as_deref(), Some("q_b"));
+    }
+
+    #[test]
     fn joint_encoders_noise_free_pass_through() {
         let mut j = JointEncoders::new(&Encoder::exact(), 2, 7000.0);
         let (mut q, mut qd) = ([0.0; 2], [0.0; 2]);
@@ -836,6 +957,24 @@ mod tests {
         assert_eq!(
             SensorConfig::from_value(&json!({})).expect("ok"),
             SensorConfig::default()
+        );
+        let c = SensorConfig::from_value(&json!({"encoder": {"velocity": "zero_phase"}}))
+            .expect("valid");
+        assert_eq!(
+            c.encoder.velocity,
+            VelocityMethod::ZeroPhase {
+                half_window_s: DEFAULT_ZERO_PHASE_HALF_WINDOW_S
+            }
+        );
+        let c = SensorConfig::from_value(
+            &json!({"encoder": {"velocity": "zero_phase", "zero_phase_half_window_s": 0.01}}),
+        )
+        .expect("valid");
+        assert_eq!(
+            c.encoder.velocity,
+            VelocityMethod::ZeroPhase {
+                half_window_s: 0.01
+            }
         );
         for (bad, field) in [
             (json!({"seed": -1}), "sensors.seed"),
@@ -865,6 +1004,18 @@ mod tests {
             ),
             (json!({"encoder": {"cpr": 10}}), "sensors.encoder.cpr"),
             (json!({"noise_free": 1}), "sensors.noise_free"),
+            (
+                json!({"encoder": {"velocity": "magic"}}),
+                "sensors.encoder.velocity",
+            ),
+            (
+                json!({"encoder": {"zero_phase_half_window_s": 0.01}}),
+                "sensors.encoder.zero_phase_half_window_s",
+            ),
+            (
+                json!({"encoder": {"velocity": "zero_phase", "zero_phase_half_window_s": 0}}),
+                "sensors.encoder.zero_phase_half_window_s",
+            ),
             (json!([1]), "sensors"),
         ] {
             let e = SensorConfig::from_value(&bad).expect_err("must be rejected");
