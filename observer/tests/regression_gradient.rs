@@ -30,7 +30,7 @@ fn check_gradient(sizes: &[usize], rows: usize, seed: u64) {
 
     let h = 1e-5;
     let mut worst: f64 = 0.0;
-    for i in 0..net.params().len() {
+    for (i, &g) in grad.iter().enumerate() {
         let p0 = net.params()[i];
         net.params_mut()[i] = p0 + h;
         let lp = mlp::mse(&net, &x, &y, &mut ws);
@@ -38,12 +38,11 @@ fn check_gradient(sizes: &[usize], rows: usize, seed: u64) {
         let lm = mlp::mse(&net, &x, &y, &mut ws);
         net.params_mut()[i] = p0;
         let fd = (lp - lm) / (2.0 * h);
-        let err = (fd - grad[i]).abs() / (1e-3 + fd.abs().max(grad[i].abs()));
+        let err = (fd - g).abs() / (1e-3 + fd.abs().max(g.abs()));
         worst = worst.max(err);
         assert!(
             err < 1e-6,
-            "sizes {sizes:?}: parameter {i}: backprop {} vs finite difference {fd}",
-            grad[i]
+            "sizes {sizes:?}: parameter {i}: backprop {g} vs finite difference {fd}"
         );
     }
     // A test that cannot fail is no test: a wrong gradient must be caught.
@@ -135,4 +134,20 @@ fn tiny_dataset_is_overfit_to_near_zero_loss() {
             stats.nrmse()[k]
         );
     }
+}
+
+#[test]
+fn fast_exp_matches_std_to_a_few_ulp() {
+    let mut worst: f64 = 0.0;
+    let mut x = -700.0;
+    while x < 700.0 {
+        let (a, b) = (mlp::exp(x), x.exp());
+        worst = worst.max(((a - b) / b).abs());
+        x += 0.012_345;
+    }
+    assert!(worst < 1e-15, "worst relative error {worst:e}");
+    assert_eq!(mlp::exp(0.0), 1.0);
+    assert!(mlp::sigmoid(-1000.0) >= 0.0 && mlp::sigmoid(-1000.0) < 1e-300);
+    assert_eq!(mlp::sigmoid(1000.0), 1.0);
+    assert!((mlp::sigmoid(0.3) - 1.0 / (1.0 + (-0.3f64).exp())).abs() < 1e-16);
 }

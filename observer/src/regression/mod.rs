@@ -116,7 +116,7 @@ pub struct TrainConfig {
 }
 
 /// Default number of epochs of the default protocol (see the README's regression section).
-pub const DEFAULT_EPOCHS: usize = 60;
+pub const DEFAULT_EPOCHS: usize = 40;
 
 impl TrainConfig {
     /// The default protocol with a preset's architecture and a feature set.
