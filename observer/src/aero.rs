@@ -56,45 +56,66 @@ fn drag_slope(alpha_deg: f64) -> f64 {
     1.55 * 2.04 * (2.04 * alpha_deg - 9.82).to_radians().sin() * std::f64::consts::PI / 180.0
 }
 
-/// Step of the coefficient table (degrees).
-const TABLE_STEP_DEG: f64 = 0.5;
-/// Nodes of the coefficient table on 0–90°.
-const TABLE_NODES: usize = 181;
+/// Nodes per half of the coefficient table.
+const TABLE_NODES: usize = 257;
 
-/// Dickinson's C_L and C_D tabulated on 0–90° every 0.5° with their exact slopes, evaluated by
-/// cubic Hermite interpolation: agrees with [`lift_coefficient`] and [`drag_coefficient`] to
-/// about 1e-9 (tested) for one table lookup instead of two trigonometric calls per strip (the
-/// strips' trigonometry is most of a simulation step).
+/// Dickinson's C_L and C_D tabulated against sin α on 0–45° and against cos α on 45–90° (both
+/// variables in [0, √½], where α is a smooth function of them), with exact slopes, evaluated by
+/// cubic Hermite interpolation. It agrees with [`lift_coefficient`] and [`drag_coefficient`] to
+/// about 1e-9 (tested) and needs no trigonometric call per strip: the strip geometry already
+/// gives sin α = |û·n| and cos α, and the strips' trigonometry was most of a simulation step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CoefficientTable {
-    /// Per node: (C_L, dC_L/dα·step, C_D, dC_D/dα·step).
+    /// Per node of the sin-α half then the cos-α half: (C_L, dC_L·step, C_D, dC_D·step).
     nodes: Vec<[f64; 4]>,
+    step: f64,
 }
 
 impl Default for CoefficientTable {
     fn default() -> Self {
-        let nodes = (0..TABLE_NODES)
-            .map(|i| {
-                let a = i as f64 * TABLE_STEP_DEG;
-                [
-                    lift_coefficient(a),
-                    lift_slope(a) * TABLE_STEP_DEG,
-                    drag_coefficient(a),
-                    drag_slope(a) * TABLE_STEP_DEG,
-                ]
-            })
-            .collect();
-        CoefficientTable { nodes }
+        let top = std::f64::consts::FRAC_1_SQRT_2;
+        let step = top / (TABLE_NODES - 1) as f64;
+        let deg = 180.0 / std::f64::consts::PI;
+        let mut nodes = Vec::with_capacity(2 * TABLE_NODES);
+        for half in 0..2 {
+            for i in 0..TABLE_NODES {
+                let x = i as f64 * step;
+                // α(x) and dα/dx in degrees: x = sin α on the first half, cos α on the second.
+                let (alpha, dadx) = if half == 0 {
+                    (x.asin() * deg, deg / (1.0 - x * x).sqrt())
+                } else {
+                    (x.acos() * deg, -deg / (1.0 - x * x).sqrt())
+                };
+                nodes.push([
+                    lift_coefficient(alpha),
+                    lift_slope(alpha) * dadx * step,
+                    drag_coefficient(alpha),
+                    drag_slope(alpha) * dadx * step,
+                ]);
+            }
+        }
+        CoefficientTable { nodes, step }
     }
 }
 
 impl CoefficientTable {
     /// (C_L, C_D) at α (degrees, clamped to 0–90).
     pub fn eval(&self, alpha_deg: f64) -> (f64, f64) {
-        let x = (alpha_deg.clamp(0.0, 90.0)) / TABLE_STEP_DEG;
-        let i = (x as usize).min(TABLE_NODES - 2);
-        let t = x - i as f64;
-        let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
+        let a = alpha_deg.clamp(0.0, 90.0).to_radians();
+        self.eval_sin_cos(a.sin(), a.cos())
+    }
+
+    /// (C_L, C_D) from sin α and cos α (both in [0, 1], α in 0–90°).
+    pub fn eval_sin_cos(&self, sin_a: f64, cos_a: f64) -> (f64, f64) {
+        let (x, base) = if sin_a <= cos_a {
+            (sin_a.max(0.0), 0)
+        } else {
+            (cos_a.max(0.0), TABLE_NODES)
+        };
+        let u = x / self.step;
+        let i = (u as usize).min(TABLE_NODES - 2);
+        let t = u - i as f64;
+        let (a, b) = (&self.nodes[base + i], &self.nodes[base + i + 1]);
         let t2 = t * t;
         let t3 = t2 * t;
         let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
@@ -273,13 +294,14 @@ impl Aero {
         let speed = speed2.sqrt();
         let u_hat = u_perp / speed;
         let un = u_hat.dot(n);
-        let alpha = un.abs().min(1.0).asin().to_degrees();
+        // sin α = |û·n|; cos α = |l| below.
+        let sin_a = un.abs().min(1.0);
         let n_s = if un < 0.0 { -n } else { *n };
-        let l = n_s - u_hat * un.abs();
-        // |l| = cos α, since n_s and û are unit vectors and n_s·û = |un|.
-        let l_norm = (1.0 - un * un).max(0.0).sqrt();
+        let l = n_s - u_hat * sin_a;
+        // |l| = cos α, since n_s and û are unit vectors and n_s·û = sin α.
+        let l_norm = (1.0 - sin_a * sin_a).max(0.0).sqrt();
         let q = 0.5 * self.rho * speed2 * area;
-        let (cl, cd) = self.table.eval(alpha);
+        let (cl, cd) = self.table.eval_sin_cos(sin_a, l_norm);
         let mut f = u_hat * (q * cd);
         if l_norm > 1e-12 {
             f += l * (q * cl / l_norm);

@@ -110,11 +110,13 @@ fn load_cell_mode_on_the_tethered_rig() {
         axes[0], axes[2]
     );
     assert!(vec <= 0.15);
-    // Finer encoders: with 16 and 18 bits, and the gain raised to 1000 rad/s since the data
-    // are cleaner (DEFAULT_GAIN's documentation), the target is met.
+    // Finer encoders: with 16 and 18 bits, a faster velocity tracker (80 Hz: less lag, the
+    // quantization noise it would pass is smaller) and the gain raised to 1000 rad/s since the
+    // data are cleaner (DEFAULT_GAIN's documentation), the target is met.
     for bits in [16, 18] {
         let mut fine = noisy();
         fine.encoder.counts_per_rev = 1 << bits;
+        fine.encoder.velocity_bandwidth_hz = 80.0;
         let l = log(RigKind::Tethered, COND, &fine);
         for gain in [DEFAULT_GAIN, 1000.0] {
             let (axes, vec) = nrmse(&l, Mode::LoadCell, gain);
