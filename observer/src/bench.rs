@@ -1,1 +1,451 @@
-//! Benchmarks behind `aerobat bench`.
+//! Benchmarks behind `aerobat bench`: the compiled dynamics against the numeric reference.
+//!
+//! Each benchmark cycles through a pool of seeded random states (so inputs vary per call and
+//! nothing can be constant-folded), passes inputs and outputs through
+//! [`std::hint::black_box`], and times batches of calls. A batch is sized to take about
+//! [`Options::batch_seconds`]; the reported figure is the median over [`Options::batches`]
+//! batches of (batch time / calls), which shrugs off the interference of other processes on a
+//! shared machine better than a mean: batches are short (0.1 ms by default) so that most of them
+//! run inside one scheduler time slice, and the median is an uninterrupted batch. The fastest
+//! batch is reported too (`min_ns`).
+//!
+//! Names: `mcg` is M+C+G from the fused `mass_coriolis_gravity` (what a caller wanting all three
+//! uses), `mcg_separate` three separate calls; likewise `momentum_observer_vector` (fused) and
+//! `…_separate`. The slice interface has no fused entry, so there `mcg` is three calls.
+//!
+//! Aerobat is timed through its typed module (`generated::aerobat`, nalgebra static types, what
+//! the observer calls). Other built-in models go through the registry's slice interface, which
+//! adds the copy of q, v and the outputs (reported as `interface: "slice"`).
+
+use crate::reference::{Data, Reference, State};
+use codegen::model::Model;
+use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::hint::black_box;
+use std::time::Instant;
+/// Timing options.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// Number of timed batches (the median is taken over them).
+    pub batches: usize,
+    /// Target duration of one batch (s).
+    pub batch_seconds: f64,
+    /// Number of distinct random input states cycled through.
+    pub pool: usize,
+    /// Seed of the input states.
+    pub seed: u64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            batches: 501,
+            batch_seconds: 1e-4,
+            pool: 64,
+            seed: 7,
+        }
+    }
+}
+
+/// One timed function.
+#[derive(Clone, Debug, Serialize)]
+pub struct Timing {
+    /// Benchmark name (`mass_matrix`, `reference_mass_matrix`, …).
+    pub name: String,
+    /// Median time per call over the batches (ns).
+    pub median_ns: f64,
+    /// Fastest batch (ns per call).
+    pub min_ns: f64,
+    /// Calls per batch.
+    pub calls_per_batch: usize,
+    /// Name of the reference benchmark this one is compared with, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<String>,
+    /// reference median / this median: how many times faster the compiled code is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speedup_vs_reference: Option<f64>,
+}
+
+/// A performance target and whether this run met it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Target {
+    /// What is compared.
+    pub what: String,
+    /// Measured value.
+    pub measured: f64,
+    /// The target.
+    pub target: String,
+    /// True when met.
+    pub met: bool,
+}
+
+/// Result of `aerobat bench`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Model name.
+    pub model: String,
+    /// Generalized velocities.
+    pub nv: usize,
+    /// `typed` (nalgebra static types) or `slice` (registry function pointers).
+    pub interface: String,
+    /// Batches per benchmark.
+    pub batches: usize,
+    /// Distinct input states.
+    pub pool: usize,
+    /// Every benchmark.
+    pub results: Vec<Timing>,
+    /// The targets (Aerobat only).
+    pub targets: Vec<Target>,
+}
+
+/// Times `f(i)` for i = 0, 1, 2, …: median ns per call over batches.
+pub fn measure(name: &str, opts: &Options, mut f: impl FnMut(usize)) -> Timing {
+    let start = Instant::now();
+    let now = || start.elapsed().as_secs_f64() * 1e9;
+    // Warm up and size a batch to about batch_seconds.
+    let target = opts.batch_seconds * 1e9;
+    let mut calls = 1usize;
+    let mut i = 0usize;
+    loop {
+        let t = now();
+        for _ in 0..calls {
+            f(i);
+            i = i.wrapping_add(1);
+        }
+        if now() - t >= target || calls >= 1 << 24 {
+            break;
+        }
+        calls *= 2;
+    }
+    let mut samples = Vec::with_capacity(opts.batches.max(1));
+    for _ in 0..opts.batches.max(1) {
+        let t = now();
+        for _ in 0..calls {
+            f(i);
+            i = i.wrapping_add(1);
+        }
+        samples.push((now() - t) / calls as f64);
+    }
+    samples.sort_by(f64::total_cmp);
+    Timing {
+        name: name.to_string(),
+        median_ns: samples[samples.len() / 2],
+        min_ns: samples[0],
+        calls_per_batch: calls,
+        reference: None,
+        speedup_vs_reference: None,
+    }
+}
+
+/// Seeded random states in the reference layout: any rotation, |p| ≤ 1, θ ∈ [−π, π], velocities
+/// at flapping scale (body 5 rad/s, linear 2 m/s, joints 33 rad/s).
+pub fn random_states(model: &Model, n: usize, seed: u64) -> Vec<(State, DVector<f64>)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let floating = model.base == codegen::model::Base::Floating;
+    (0..n.max(1))
+        .map(|_| {
+            let w = Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0));
+            let mut s = State::from_joints(DVector::from_fn(model.nj(), |_, _| {
+                rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
+            }));
+            if floating {
+                s.rotation = Rotation3::new(w).into_inner();
+                s.position = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            }
+            let v = DVector::from_fn(model.nv(), |k, _| {
+                let scale = match (floating, k) {
+                    (true, 0..3) => 5.0,
+                    (true, 3..6) => 2.0,
+                    _ => 33.0,
+                };
+                scale * rng.random_range(-1.0..1.0)
+            });
+            (s, v)
+        })
+        .collect()
+}
+
+/// The registry's flat q of a reference state.
+pub fn flat_q(s: &State, floating: bool) -> Vec<f64> {
+    let mut q = Vec::with_capacity(12 + s.joints.len());
+    if floating {
+        for i in 0..3 {
+            for j in 0..3 {
+                q.push(s.rotation[(i, j)]);
+            }
+        }
+        q.extend(s.position.iter());
+    }
+    q.extend(s.joints.iter());
+    q
+}
+
+/// Times the numeric reference: M, C, G, M+C+G and C v + G.
+pub fn reference_timings(model: &Model, opts: &Options) -> Vec<Timing> {
+    let r = Reference::new(model);
+    let mut d = Data::new(&r);
+    let pool = random_states(model, opts.pool, opts.seed);
+    let n = pool.len();
+    let nv = r.nv();
+    let mut m = DMatrix::zeros(nv, nv);
+    let mut c = DMatrix::zeros(nv, nv);
+    let mut g = DVector::zeros(nv);
+    let mut out = Vec::new();
+    out.push(measure("reference_mass_matrix", opts, |i| {
+        r.mass_matrix_into(&mut d, black_box(&pool[i % n].0), &mut m);
+        black_box(&m);
+    }));
+    out.push(measure("reference_coriolis_matrix", opts, |i| {
+        let (s, v) = black_box(&pool[i % n]);
+        r.coriolis_matrix_into(&mut d, s, v, &mut c);
+        black_box(&c);
+    }));
+    out.push(measure("reference_gravity", opts, |i| {
+        r.gravity_into(&mut d, black_box(&pool[i % n].0), &mut g);
+        black_box(&g);
+    }));
+    out.push(measure("reference_mcg", opts, |i| {
+        let (s, v) = black_box(&pool[i % n]);
+        r.mass_matrix_into(&mut d, s, &mut m);
+        r.coriolis_matrix_into(&mut d, s, v, &mut c);
+        r.gravity_into(&mut d, s, &mut g);
+        black_box((&m, &c, &g));
+    }));
+    out.push(measure("reference_bias", opts, |i| {
+        let (s, v) = black_box(&pool[i % n]);
+        r.bias_into(&mut d, s, v, &mut g);
+        black_box(&g);
+    }));
+    out
+}
+
+/// Times the compiled Aerobat through its typed module.
+fn aerobat_typed(model: &Model, opts: &Options) -> Result<Vec<Timing>, String> {
+    use generated::aerobat as a;
+    let pool: Vec<(a::Config, nalgebra::SVector<f64, { a::NV }>)> =
+        random_states(model, opts.pool, opts.seed)
+            .iter()
+            .map(|(s, v)| {
+                let q = a::config_from_slice(&flat_q(s, true));
+                let v = a::velocity_from_slice(v.as_slice());
+                q.zip(v).ok_or_else(|| {
+                    "aerobat: model file and compiled module disagree on sizes".to_string()
+                })
+            })
+            .collect::<Result<_, _>>()?;
+    let n = pool.len();
+    let mut out = Vec::new();
+    out.push(measure("mass_matrix", opts, |i| {
+        black_box(a::mass_matrix(black_box(&pool[i % n].0)));
+    }));
+    out.push(measure("coriolis_matrix", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box(a::coriolis_matrix(q, v));
+    }));
+    out.push(measure("gravity", opts, |i| {
+        black_box(a::gravity(black_box(&pool[i % n].0)));
+    }));
+    out.push(measure("mcg", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box(a::mass_coriolis_gravity(q, v));
+    }));
+    out.push(measure("mcg_separate", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box(a::mass_matrix(q));
+        black_box(a::coriolis_matrix(q, v));
+        black_box(a::gravity(q));
+    }));
+    out.push(measure("momentum", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box(a::momentum(q, v));
+    }));
+    out.push(measure("observer_vector", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box(a::observer_vector(q, v));
+    }));
+    out.push(measure("momentum_observer_vector", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box(a::momentum_observer_vector(q, v));
+    }));
+    out.push(measure("momentum_observer_vector_separate", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box(a::momentum(q, v));
+        black_box(a::observer_vector(q, v));
+    }));
+    out.push(measure("bias", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box(a::bias(q, v));
+    }));
+    Ok(out)
+}
+
+/// Times any built-in model through the registry's slice interface.
+fn slice_timings(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Vec<Timing> {
+    let pool: Vec<(Vec<f64>, Vec<f64>)> = random_states(model, opts.pool, opts.seed)
+        .iter()
+        .map(|(s, v)| (flat_q(s, entry.floating), v.as_slice().to_vec()))
+        .collect();
+    let n = pool.len();
+    let nv = entry.nv;
+    let (mut m, mut c, mut g, mut x) = (
+        vec![0.0; nv * nv],
+        vec![0.0; nv * nv],
+        vec![0.0; nv],
+        vec![0.0; nv],
+    );
+    let mut out = Vec::new();
+    out.push(measure("mass_matrix", opts, |i| {
+        black_box((entry.mass_matrix)(black_box(&pool[i % n].0), &mut m));
+        black_box(&m);
+    }));
+    out.push(measure("coriolis_matrix", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box((entry.coriolis_matrix)(q, v, &mut c));
+        black_box(&c);
+    }));
+    out.push(measure("gravity", opts, |i| {
+        black_box((entry.gravity)(black_box(&pool[i % n].0), &mut g));
+        black_box(&g);
+    }));
+    out.push(measure("mcg", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box((entry.mass_matrix)(q, &mut m));
+        black_box((entry.coriolis_matrix)(q, v, &mut c));
+        black_box((entry.gravity)(q, &mut g));
+        black_box((&m, &c, &g));
+    }));
+    out.push(measure("momentum", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box((entry.momentum)(q, v, &mut x));
+        black_box(&x);
+    }));
+    out.push(measure("observer_vector", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box((entry.observer_vector)(q, v, &mut x));
+        black_box(&x);
+    }));
+    out.push(measure("momentum_observer_vector", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box((entry.momentum)(q, v, &mut x));
+        black_box((entry.observer_vector)(q, v, &mut g));
+        black_box((&x, &g));
+    }));
+    out.push(measure("bias", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        black_box((entry.bias)(q, v, &mut x));
+        black_box(&x);
+    }));
+    out
+}
+
+/// Runs every benchmark of built-in model `entry` (whose parsed file is `model`).
+pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Result<Report, String> {
+    if entry.nv != model.nv() || entry.floating != (model.base == codegen::model::Base::Floating) {
+        return Err(format!(
+            "model '{}': the compiled module and the model file disagree (nv {} vs {})",
+            entry.name,
+            entry.nv,
+            model.nv()
+        ));
+    }
+    let typed = entry.name == "aerobat";
+    let mut results = if typed {
+        aerobat_typed(model, opts)?
+    } else {
+        slice_timings(entry, model, opts)
+    };
+    let reference = reference_timings(model, opts);
+    let find = |name: &str| {
+        reference
+            .iter()
+            .find(|t| t.name == name)
+            .map(|t| t.median_ns)
+    };
+    let pairs = [
+        ("mass_matrix", "reference_mass_matrix"),
+        ("coriolis_matrix", "reference_coriolis_matrix"),
+        ("gravity", "reference_gravity"),
+        ("mcg", "reference_mcg"),
+        ("mcg_separate", "reference_mcg"),
+        ("bias", "reference_bias"),
+    ];
+    for t in &mut results {
+        if let Some((_, r)) = pairs.iter().find(|(c, _)| *c == t.name)
+            && let Some(rn) = find(r)
+        {
+            t.reference = Some((*r).to_string());
+            t.speedup_vs_reference = Some(rn / t.median_ns);
+        }
+    }
+    let mut targets = Vec::new();
+    if typed {
+        let get = |name: &str| results.iter().find(|t| t.name == name);
+        if let Some(mcg) = get("mcg") {
+            let speedup = mcg.speedup_vs_reference.unwrap_or(0.0);
+            targets.push(Target {
+                what: "compiled M+C+G speed-up over the reference".into(),
+                measured: speedup,
+                target: ">= 10x".into(),
+                met: speedup >= 10.0,
+            });
+            targets.push(Target {
+                what: "compiled M+C+G (ns)".into(),
+                measured: mcg.median_ns,
+                target: "<= ~450 ns".into(),
+                met: mcg.median_ns <= 450.0,
+            });
+        }
+        if let Some(mo) = get("momentum_observer_vector") {
+            targets.push(Target {
+                what: "compiled momentum + observer_vector (ns)".into(),
+                measured: mo.median_ns,
+                target: "<= ~250 ns".into(),
+                met: mo.median_ns <= 250.0,
+            });
+        }
+    }
+    results.extend(reference);
+    Ok(Report {
+        model: entry.name.to_string(),
+        nv: entry.nv,
+        interface: if typed { "typed" } else { "slice" }.into(),
+        batches: opts.batches,
+        pool: opts.pool,
+        results,
+        targets,
+    })
+}
+
+/// A fixed-width table of a report (for the terminal).
+pub fn table(r: &Report) -> String {
+    let mut s = format!(
+        "model {} (nv = {}, {} interface; median of {} batches, {} input states)\n",
+        r.model, r.nv, r.interface, r.batches, r.pool
+    );
+    s.push_str(&format!(
+        "{:<28} {:>12} {:>14}\n",
+        "function", "median ns", "vs reference"
+    ));
+    for t in &r.results {
+        let ratio = t
+            .speedup_vs_reference
+            .map(|x| format!("{x:.1}x faster"))
+            .unwrap_or_default();
+        s.push_str(&format!(
+            "{:<28} {:>12.1} {:>14}\n",
+            t.name, t.median_ns, ratio
+        ));
+    }
+    for t in &r.targets {
+        s.push_str(&format!(
+            "target: {}: {:.1} ({}) {}\n",
+            t.what,
+            t.measured,
+            t.target,
+            if t.met { "MET" } else { "NOT MET" }
+        ));
+    }
+    s
+}
