@@ -45,16 +45,24 @@ pub fn run(args: Args) -> CliResult {
     write_atomic(&src, &g.source)?;
     write_atomic(&rep, &report)?;
     let r = &g.report;
-    println!(
-        "{name}: nv = {}, M+C+G {} ops, momentum+observer_vector {} ops, generated in {:.0} ms; Ṁ = C + Cᵀ residual {:.1e}",
-        r.nv, r.ops_mcg, r.ops_observer, r.generation_ms, r.check.mdot_c_ct
+    // Written through `write!` so that a closed pipe (`| head`) is not a panic.
+    let mut text = format!(
+        "{name}: nv = {}, M+C+G {} ops (fused {}), momentum+observer_vector {} ops (fused {}), generated in {:.0} ms; Ṁ = C + Cᵀ residual {:.1e}\n",
+        r.nv,
+        r.ops_mcg,
+        r.ops_mcg_fused,
+        r.ops_observer,
+        r.ops_observer_fused,
+        r.generation_ms,
+        r.check.mdot_c_ct
     );
     for f in &r.functions {
-        println!(
-            "  {:<26} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos",
+        text.push_str(&format!(
+            "  {:<26} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos\n",
             f.name, f.ops.adds, f.ops.muls, f.ops.negs, f.ops.trig
-        );
+        ));
     }
-    println!("wrote {} and {}", src.display(), rep.display());
+    text.push_str(&format!("wrote {} and {}\n", src.display(), rep.display()));
+    let _ = std::io::Write::write_all(&mut std::io::stdout(), text.as_bytes());
     Ok(())
 }
