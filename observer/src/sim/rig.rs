@@ -224,6 +224,10 @@ where
     if let Some(e) = push_err {
         return Err(e.into());
     }
+    // A recorded log may have its velocities re-estimated offline (`encoder.velocity`).
+    sensors
+        .encoder
+        .apply_offline_velocity(&mut log, &model.coordinates, opts.rate_hz)?;
     Ok(log)
 }
 
