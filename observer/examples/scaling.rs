@@ -180,7 +180,12 @@ fn probe_crate(root: &Path, source: &str) -> Result<(), String> {
         std::fs::copy(ws.join("Cargo.lock"), &lock).map_err(|e| format!("Cargo.lock: {e}"))?;
     }
     write(&root.join("src/lib.rs"), &lib)?;
-    write(&root.join("src/chain.rs"), source)?;
+    // Without `#[inline]` the probe binary links the library's code instead of compiling every
+    // function a second time, so the timed library build is the whole cost.
+    write(
+        &root.join("src/chain.rs"),
+        &source.replace("#[inline]\n", ""),
+    )?;
     write(&root.join("src/main.rs"), PROBE_MAIN)
 }
 
@@ -305,6 +310,8 @@ fn run() -> Result<(), String> {
         row.ns_ref_coriolis = get("reference_coriolis_matrix");
         row.ns_ref_gravity = get("reference_gravity");
         row.ns_ref_mcg = get("reference_mcg");
+        // One JSON line per finished size on stderr, so a long run's partial results survive.
+        pb.suspend(|| eprintln!("{}", serde_json::to_string(&row).unwrap_or_default()));
         rows.push(row);
         pb.inc(1);
     }
