@@ -5,7 +5,11 @@ use clap::{Parser, Subcommand};
 use observer::cli;
 
 #[derive(Parser, Debug)]
-#[command(name = "aerobat", version, about = "Aerodynamic force estimation for morphing-wing flying robots")]
+#[command(
+    name = "aerobat",
+    version,
+    about = "Aerodynamic force estimation for morphing-wing flying robots"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -20,6 +20,9 @@ const AGREE: f64 = 1e-10;
 const FD: f64 = 1e-6;
 
 /// Runs `check` on CASES random states of every model; panics naming the model on failure.
+/// One property of a model, checked on one case.
+type Check = fn(&Subject, &Case) -> Result<(), TestCaseError>;
+
 fn for_all_models(seed: u64, check: fn(&Subject, &Case) -> Result<(), TestCaseError>) {
     for sub in common::subjects() {
         let model = sub.reference.model().clone();
@@ -225,7 +228,7 @@ fn a_flipped_coriolis_entry_is_caught() {
         ),
     };
     let model = sub.reference.model().clone();
-    let checks: [(&str, fn(&Subject, &Case) -> Result<(), TestCaseError>); 4] = [
+    let checks: [(&str, Check); 4] = [
         ("Ṁ = C + Cᵀ", check_mdot),
         ("C v + G = RNEA", check_rnea),
         ("agreement with the reference", check_agree),

@@ -184,9 +184,10 @@ pub fn run(args: Args) -> CliResult {
             ("regression_phase", &phase),
         ] {
             let (vs_truth, vs_measured) = acc.entry(name).or_default();
-            for i in first..c.t.len() {
-                vs_truth.add(&est[i], &c.truth[i]);
-                vs_measured.add(&est[i], &c.measured[i]);
+            let samples = est.iter().zip(&c.truth).zip(&c.measured).skip(first);
+            for ((e, truth), measured) in samples {
+                vs_truth.add(e, truth);
+                vs_measured.add(e, measured);
             }
         }
         predictions.insert((c.entry.id, "regression_phase"), phase);
