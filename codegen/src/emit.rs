@@ -667,6 +667,14 @@ pub fn emit_module(
             fn momentum(q: &Config, v: &SVector<f64, NV>) -> SVector<f64, NV> { momentum(q, v) }
             fn observer_vector(q: &Config, v: &SVector<f64, NV>) -> SVector<f64, NV> { observer_vector(q, v) }
             fn bias(q: &Config, v: &SVector<f64, NV>) -> SVector<f64, NV> { bias(q, v) }
+            fn mass_coriolis_gravity(q: &Config, v: &SVector<f64, NV>)
+                -> (SMatrix<f64, NV, NV>, SMatrix<f64, NV, NV>, SVector<f64, NV>) {
+                mass_coriolis_gravity(q, v)
+            }
+            fn momentum_observer_vector(q: &Config, v: &SVector<f64, NV>)
+                -> (SVector<f64, NV>, SVector<f64, NV>) {
+                momentum_observer_vector(q, v)
+            }
         }
 
         /// Builds a [`Config`] from the registry's flat layout; None on a wrong length.

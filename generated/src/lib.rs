@@ -51,6 +51,24 @@ pub trait Dynamics<const NV: usize> {
     fn observer_vector(q: &Self::Config, v: &SVector<f64, NV>) -> SVector<f64, NV>;
     /// Bias forces C(q, v) v + G(q).
     fn bias(q: &Self::Config, v: &SVector<f64, NV>) -> SVector<f64, NV>;
+    /// `(M, C, G)` in one pass, sharing the kinematics the three have in common.
+    fn mass_coriolis_gravity(
+        q: &Self::Config,
+        v: &SVector<f64, NV>,
+    ) -> (SMatrix<f64, NV, NV>, SMatrix<f64, NV, NV>, SVector<f64, NV>) {
+        (
+            Self::mass_matrix(q),
+            Self::coriolis_matrix(q, v),
+            Self::gravity(q),
+        )
+    }
+    /// `(M v, Cᵀ v − G)` in one pass: the observer's per-sample work.
+    fn momentum_observer_vector(
+        q: &Self::Config,
+        v: &SVector<f64, NV>,
+    ) -> (SVector<f64, NV>, SVector<f64, NV>) {
+        (Self::momentum(q, v), Self::observer_vector(q, v))
+    }
 }
 
 /// One model in the runtime registry: plain function pointers over flat slices.

@@ -92,6 +92,18 @@ fn compiled(c: &mut Criterion) {
             a::bias(q, v)
         })
     });
+    let mut obs = observer::momentum::MomentumObserver::<a::Model, { a::NV }>::uniform(
+        observer::estimate::DEFAULT_GAIN,
+        7000.0,
+    )
+    .expect("valid gain and rate");
+    let tau = SVector::<f64, { a::NV }>::zeros();
+    g.bench_function("observer_step", |b| {
+        b.iter(|| {
+            let (q, v) = black_box(&pool[next()]);
+            obs.step(q, v, black_box(&tau)).map(|r| r[0])
+        })
+    });
     g.finish();
 }
 

@@ -278,6 +278,17 @@ fn aerobat_typed(model: &Model, opts: &Options) -> Result<Vec<Timing>, String> {
         let (q, v) = black_box(&pool[i % n]);
         black_box(a::bias(q, v));
     }));
+    // One full observer update (momentum, drift, finiteness checks, filter), as run per sample.
+    let mut obs = crate::momentum::MomentumObserver::<a::Model, { a::NV }>::uniform(
+        crate::estimate::DEFAULT_GAIN,
+        7000.0,
+    )
+    .map_err(|e| e.to_string())?;
+    let tau = nalgebra::SVector::<f64, { a::NV }>::zeros();
+    out.push(measure("observer_step", opts, |i| {
+        let (q, v) = black_box(&pool[i % n]);
+        let _ = black_box(obs.step(q, v, black_box(&tau)).map(|r| r[0]));
+    }));
     Ok(out)
 }
 
@@ -403,6 +414,14 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
                 measured: mo.median_ns,
                 target: "<= ~250 ns".into(),
                 met: mo.median_ns <= 250.0,
+            });
+        }
+        if let Some(st) = get("observer_step") {
+            targets.push(Target {
+                what: "observer step: momentum + observer_vector + update (ns)".into(),
+                measured: st.median_ns,
+                target: "<= ~250 ns".into(),
+                met: st.median_ns <= 250.0,
             });
         }
     }

@@ -220,9 +220,9 @@ where
         check(v, "v", n)?;
         check(tau_known, "tau_known", n)?;
         check(tau_held, "tau_held", n)?;
-        let p = D::momentum(q, v);
+        let (p, obs) = D::momentum_observer_vector(q, v);
         check(&p, "momentum M(q)v", n)?;
-        let drift = D::observer_vector(q, v) + tau_known;
+        let drift = obs + tau_known;
         check(&drift, "drift Cᵀv − G", n)?;
         if n == 0 {
             self.r = SVector::zeros();
