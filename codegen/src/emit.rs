@@ -190,34 +190,7 @@ fn function_body(
         }
         name_of(&names, id)
     };
-    let nv = t.nv;
-    let mut parts = Vec::new();
-    let mut at = 0usize;
-    for &is_matrix in spec.outputs {
-        if is_matrix {
-            let mut cols = Vec::with_capacity(nv);
-            for c in 0..nv {
-                let entries: Vec<TokenStream> = (0..nv)
-                    .map(|r| root(p.roots[at + r * nv + c]))
-                    .collect::<Result<_, _>>()?;
-                cols.push(quote!([#(#entries),*]));
-            }
-            parts.push(quote!(SMatrix::from_array_storage(ArrayStorage([#(#cols),*]))));
-            at += nv * nv;
-        } else {
-            let entries: Vec<TokenStream> = p.roots[at..at + nv]
-                .iter()
-                .map(|&r| root(r))
-                .collect::<Result<_, _>>()?;
-            parts.push(quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]]))));
-            at += nv;
-        }
-    }
-    let ret = if parts.len() == 1 {
-        parts.remove(0)
-    } else {
-        quote!((#(#parts),*))
-    };
+    let ret = return_value(spec.outputs, t.nv, &p.roots, root)?;
     Ok((quote! { #(#stmts)* #ret }, Vec::new()))
 }
 
@@ -482,34 +455,7 @@ fn chunked_body(
         };
         Ok(if o != id { quote!(-#x) } else { x })
     };
-    let nv = t.nv;
-    let mut parts = Vec::new();
-    let mut at = 0usize;
-    for &is_matrix in spec.outputs {
-        if is_matrix {
-            let mut cols = Vec::with_capacity(nv);
-            for c in 0..nv {
-                let entries: Vec<TokenStream> = (0..nv)
-                    .map(|r| out(p.roots[at + r * nv + c]))
-                    .collect::<Result<_, _>>()?;
-                cols.push(quote!([#(#entries),*]));
-            }
-            parts.push(quote!(SMatrix::from_array_storage(ArrayStorage([#(#cols),*]))));
-            at += nv * nv;
-        } else {
-            let entries: Vec<TokenStream> = p.roots[at..at + nv]
-                .iter()
-                .map(|&r| out(r))
-                .collect::<Result<_, _>>()?;
-            parts.push(quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]]))));
-            at += nv;
-        }
-    }
-    let ret = if parts.len() == 1 {
-        parts.remove(0)
-    } else {
-        quote!((#(#parts),*))
-    };
+    let ret = return_value(spec.outputs, t.nv, &p.roots, out)?;
     Ok((quote! { #(#stmts)* #ret }, items))
 }
 
@@ -761,4 +707,41 @@ pub fn emit_module(
     }
     header.push('\n');
     Ok(header + &body)
+}
+
+/// The function's return expression: its outputs (matrices column-major, as nalgebra stores
+/// them, then vectors) built from the scheduled roots, one `root` token per entry.
+fn return_value(
+    outputs: &[bool],
+    nv: usize,
+    roots: &[Id],
+    mut root: impl FnMut(Id) -> Result<TokenStream, String>,
+) -> Result<TokenStream, String> {
+    let mut parts = Vec::new();
+    let mut at = 0usize;
+    for &is_matrix in outputs {
+        if is_matrix {
+            let mut cols = Vec::with_capacity(nv);
+            for c in 0..nv {
+                let entries: Vec<TokenStream> = (0..nv)
+                    .map(|r| root(roots[at + r * nv + c]))
+                    .collect::<Result<_, _>>()?;
+                cols.push(quote!([#(#entries),*]));
+            }
+            parts.push(quote!(SMatrix::from_array_storage(ArrayStorage([#(#cols),*]))));
+            at += nv * nv;
+        } else {
+            let entries: Vec<TokenStream> = roots[at..at + nv]
+                .iter()
+                .map(|&r| root(r))
+                .collect::<Result<_, _>>()?;
+            parts.push(quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]]))));
+            at += nv;
+        }
+    }
+    Ok(if parts.len() == 1 {
+        parts.remove(0)
+    } else {
+        quote!((#(#parts),*))
+    })
 }
