@@ -98,24 +98,7 @@ fn function_body(
     for &k in &p.vars {
         let kind = t.vars[k as usize];
         let ident = var_ident(kind);
-        let access = match kind {
-            VarKind::Rot(i, j) => {
-                let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                quote!(q.rotation.data.0[#j][#i])
-            }
-            VarKind::Pos(i) => {
-                let i = Literal::usize_unsuffixed(i);
-                quote!(q.position.data.0[0][#i])
-            }
-            VarKind::Theta(c) => {
-                let c = Literal::usize_unsuffixed(c);
-                quote!(q.joints.data.0[0][#c])
-            }
-            VarKind::Vel(i) => {
-                let i = Literal::usize_unsuffixed(i);
-                quote!(v.data.0[0][#i])
-            }
-        };
+        let access = var_access(kind);
         stmts.push(quote! { let #ident = #access; });
         names.insert(arena.var_id(k), quote!(#ident));
     }

@@ -81,19 +81,7 @@ impl Case {
 }
 
 /// The registry's flat configuration: `[R row-major, p, θ]` or `θ`.
-pub fn flat_q(s: &State, floating: bool) -> Vec<f64> {
-    let mut q = Vec::with_capacity(12 + s.joints.len());
-    if floating {
-        for i in 0..3 {
-            for j in 0..3 {
-                q.push(s.rotation[(i, j)]);
-            }
-        }
-        q.extend(s.position.iter());
-    }
-    q.extend(s.joints.iter());
-    q
-}
+pub use observer::bench::flat_q;
 
 /// Velocity scales of "Aerobat flapping-scale" motion: body rates (rad/s), base linear velocity
 /// (m/s), joint rates (rad/s). At 4 Hz the elbow's 1.33 rad amplitude moves at up to
