@@ -64,11 +64,26 @@ const TABLE_NODES: usize = 257;
 /// cubic Hermite interpolation. It agrees with [`lift_coefficient`] and [`drag_coefficient`] to
 /// about 1e-9 (tested) and needs no trigonometric call per strip: the strip geometry already
 /// gives sin α = |û·n| and cos α, and the strips' trigonometry was most of a simulation step.
+///
+/// Each interval's Hermite cubic is stored expanded in powers of the local coordinate t (one
+/// 64-byte row per interval: C_L's four coefficients, then C_D's), so an evaluation is one row
+/// read and two Horner chains.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CoefficientTable {
-    /// Per node of the sin-α half then the cos-α half: (C_L, dC_L·step, C_D, dC_D·step).
-    nodes: Vec<[f64; 4]>,
-    step: f64,
+    /// Per interval of the sin-α half then the cos-α half: C_L = c0 + c1 t + c2 t² + c3 t³
+    /// (entries 0..4) and likewise C_D (entries 4..8), t ∈ [0, 1] across the interval.
+    rows: Vec<[f64; 8]>,
+    inv_step: f64,
+}
+
+/// The cubic through (0, y0), (1, y1) with slopes m0, m1 (per unit t), as c0 + c1 t + c2 t² + c3 t³.
+fn hermite_coefficients(y0: f64, m0: f64, y1: f64, m1: f64) -> [f64; 4] {
+    [
+        y0,
+        m0,
+        -3.0 * y0 - 2.0 * m0 + 3.0 * y1 - m1,
+        2.0 * y0 + m0 - 2.0 * y1 + m1,
+    ]
 }
 
 impl Default for CoefficientTable {
@@ -76,9 +91,10 @@ impl Default for CoefficientTable {
         let top = std::f64::consts::FRAC_1_SQRT_2;
         let step = top / (TABLE_NODES - 1) as f64;
         let deg = 180.0 / std::f64::consts::PI;
-        let mut nodes = Vec::with_capacity(2 * TABLE_NODES);
+        let mut rows = Vec::with_capacity(2 * (TABLE_NODES - 1));
         for half in 0..2 {
-            for i in 0..TABLE_NODES {
+            // Per node: (C_L, dC_L·step, C_D, dC_D·step).
+            let node = |i: usize| {
                 let x = i as f64 * step;
                 // α(x) and dα/dx in degrees: x = sin α on the first half, cos α on the second.
                 let (alpha, dadx) = if half == 0 {
@@ -86,15 +102,24 @@ impl Default for CoefficientTable {
                 } else {
                     (x.acos() * deg, -deg / (1.0 - x * x).sqrt())
                 };
-                nodes.push([
+                [
                     lift_coefficient(alpha),
                     lift_slope(alpha) * dadx * step,
                     drag_coefficient(alpha),
                     drag_slope(alpha) * dadx * step,
-                ]);
+                ]
+            };
+            for i in 0..TABLE_NODES - 1 {
+                let (a, b) = (node(i), node(i + 1));
+                let l = hermite_coefficients(a[0], a[1], b[0], b[1]);
+                let d = hermite_coefficients(a[2], a[3], b[2], b[3]);
+                rows.push([l[0], l[1], l[2], l[3], d[0], d[1], d[2], d[3]]);
             }
         }
-        CoefficientTable { nodes, step }
+        CoefficientTable {
+            rows,
+            inv_step: 1.0 / step,
+        }
     }
 }
 
@@ -106,25 +131,20 @@ impl CoefficientTable {
     }
 
     /// (C_L, C_D) from sin α and cos α (both in [0, 1], α in 0–90°).
+    #[inline]
     pub fn eval_sin_cos(&self, sin_a: f64, cos_a: f64) -> (f64, f64) {
         let (x, base) = if sin_a <= cos_a {
             (sin_a.max(0.0), 0)
         } else {
-            (cos_a.max(0.0), TABLE_NODES)
+            (cos_a.max(0.0), TABLE_NODES - 1)
         };
-        let u = x / self.step;
+        let u = x * self.inv_step;
         let i = (u as usize).min(TABLE_NODES - 2);
         let t = u - i as f64;
-        let (a, b) = (&self.nodes[base + i], &self.nodes[base + i + 1]);
-        let t2 = t * t;
-        let t3 = t2 * t;
-        let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
-        let h10 = t3 - 2.0 * t2 + t;
-        let h01 = -2.0 * t3 + 3.0 * t2;
-        let h11 = t3 - t2;
+        let c = &self.rows[base + i];
         (
-            h00 * a[0] + h10 * a[1] + h01 * b[0] + h11 * b[1],
-            h00 * a[2] + h10 * a[3] + h01 * b[2] + h11 * b[3],
+            ((c[3] * t + c[2]) * t + c[1]) * t + c[0],
+            ((c[7] * t + c[6]) * t + c[5]) * t + c[4],
         )
     }
 }
@@ -164,8 +184,25 @@ pub struct Aero {
     pub surfaces: Vec<Surface>,
     /// All strips of all surfaces.
     pub strips: Vec<Strip>,
+    /// One entry per surface: the strips' shared geometry (what [`Aero::evaluate`] runs on).
+    plates: Vec<Plate>,
     nbodies: usize,
     table: CoefficientTable,
+}
+
+/// The strips of one surface as [`Aero::evaluate`] uses them: every strip of a plate lies on the
+/// line (x_q, y, 0) of its body's frame, so the air velocity at a strip is affine in its y and
+/// all the plate's strips share one frame transformation.
+#[derive(Clone, Debug, PartialEq)]
+struct Plate {
+    body: usize,
+    /// Quarter-chord x (body frame).
+    x_q: f64,
+    /// ½ ρ × strip area.
+    half_rho_area: f64,
+    /// The plate's strips: `strips[first..first + count]`.
+    first: usize,
+    count: usize,
 }
 
 /// Total aerodynamic wrench.
@@ -227,6 +264,7 @@ impl Aero {
             .ok_or("aero: field 'surfaces' must be an array")?;
         let mut surfaces = Vec::new();
         let mut strips = Vec::new();
+        let mut plates = Vec::new();
         for (i, s) in list.iter().enumerate() {
             let loc = format!("aero.surfaces[{i}]");
             let s = s.as_object().ok_or(format!("{loc}: must be an object"))?;
@@ -250,6 +288,13 @@ impl Aero {
                 return Err(format!("{loc}: field 'y_end' must differ from 'y_start'"));
             }
             let dy = (surf.y_end - surf.y_start) / n as f64;
+            plates.push(Plate {
+                body,
+                x_q: surf.x_le - 0.25 * surf.chord,
+                half_rho_area: 0.5 * rho * surf.chord * dy.abs(),
+                first: strips.len(),
+                count: n,
+            });
             for k in 0..n {
                 let y = surf.y_start + (k as f64 + 0.5) * dy;
                 strips.push(Strip {
@@ -264,6 +309,7 @@ impl Aero {
             rho,
             surfaces,
             strips,
+            plates,
             nbodies: model.bodies.len(),
             table: CoefficientTable::default(),
         })
@@ -323,30 +369,56 @@ impl Aero {
         data.force.iter_mut().for_each(|x| *x = Vector3::zeros());
         data.moment.iter_mut().for_each(|x| *x = Vector3::zeros());
         let wind = Vector3::new(-wind_mps, 0.0, 0.0);
-        // Strips are stored surface by surface, so the body's frame is fetched once per run of
-        // strips on the same body.
-        let mut cur = usize::MAX;
-        let (mut r, mut s, mut n, mut vo, mut w) = (
-            nalgebra::Matrix3::zeros(),
-            Vector3::zeros(),
-            Vector3::zeros(),
-            Vector3::zeros(),
-            Vector3::zeros(),
-        );
-        for st in &self.strips {
-            if st.body != cur {
-                cur = st.body;
-                r = frames.rotation[cur];
-                s = r.column(1).into_owned();
-                n = r.column(2).into_owned();
-                vo = frames.velocity[cur];
-                w = frames.omega[cur];
+        for p in &self.plates {
+            let b = p.body;
+            let r = &frames.rotation[b];
+            // In the body frame (chord axis e1, span e2, normal e3), a strip at (x_q, y, 0) sees
+            // the air velocity u = U − ω × (x_q, y, 0), with U the air velocity relative to the
+            // body origin: u_x = U_x + ω_z y, u_z = U_z + ω_y x_q − ω_x y. The span part u_y is
+            // dropped (blade elements), so each strip is a 2-D problem in the (e1, e3) plane:
+            // û = (u_x, u_z)/|u⊥|, sin α = |u_z|/|u⊥|, cos α = |u_x|/|u⊥|, and the lift
+            // direction l̂ = n_s − sin α û normalized is σ (−u_z, u_x)/|u⊥| with
+            // σ = sign(u_z) sign(u_x) (sign(0) = +1 for u_z, as in [`Aero::strip_force`]).
+            let air = r.tr_mul(&(wind - frames.velocity[b]));
+            let w = r.tr_mul(&frames.omega[b]);
+            let ux0 = air.x;
+            let uz0 = air.z + w.y * p.x_q;
+            // Σ f_x, Σ f_z, Σ y f_x, Σ y f_z over the strips (body frame).
+            let (mut fx, mut fz, mut yfx, mut yfz) = (0.0, 0.0, 0.0, 0.0);
+            for st in &self.strips[p.first..p.first + p.count] {
+                let y = st.point.y;
+                let ux = ux0 + w.z * y;
+                let uz = uz0 - w.x * y;
+                let speed2 = ux * ux + uz * uz;
+                if speed2 < 1e-24 {
+                    continue;
+                }
+                let speed = speed2.sqrt();
+                let inv = 1.0 / speed;
+                let sin_a = (uz.abs() * inv).min(1.0);
+                let cos_a = (ux.abs() * inv).min(1.0);
+                let (cl, cd) = self.table.eval_sin_cos(sin_a, cos_a);
+                let k = p.half_rho_area * speed;
+                let (mut sx, mut sz) = (k * cd * ux, k * cd * uz);
+                if cos_a > 1e-12 {
+                    let kl = if (uz < 0.0) != (ux < 0.0) {
+                        -k * cl
+                    } else {
+                        k * cl
+                    };
+                    sx -= kl * uz;
+                    sz += kl * ux;
+                }
+                fx += sx;
+                fz += sz;
+                yfx += y * sx;
+                yfz += y * sz;
             }
-            let lever = r * st.point;
-            let vp = vo + w.cross(&lever);
-            let f = self.strip_force(st.area, &(wind - vp), &s, &n);
-            data.force[cur] += f;
-            data.moment[cur] += lever.cross(&f);
+            // Force (body) (f_x, 0, f_z); moment about the body origin Σ (x_q, y, 0) × f.
+            let force = Vector3::new(fx, 0.0, fz);
+            let moment = Vector3::new(yfz, -p.x_q * fz, -yfx);
+            data.force[b] += r * force;
+            data.moment[b] += r * moment;
         }
         for b in 0..self.nbodies {
             if data.force[b] != Vector3::zeros() || data.moment[b] != Vector3::zeros() {
@@ -379,6 +451,7 @@ mod tests {
             rho: 1.225,
             surfaces: vec![],
             strips: vec![],
+            plates: vec![],
             nbodies: 0,
             table: CoefficientTable::default(),
         };

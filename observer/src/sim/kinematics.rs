@@ -41,12 +41,59 @@ pub fn exp_so3(phi: &Vector3<f64>) -> Matrix3<f64> {
     }
 }
 
+/// One joint: a rotation about `axis` by the angle of coordinate `coord`.
+#[derive(Clone, Debug)]
+struct KJoint {
+    axis: Vector3<f64>,
+    coord: usize,
+    /// `Some((k, sign))` when the axis is exactly sign·e_k: the rotation then only mixes two
+    /// columns of the frame (what every Aerobat joint is), instead of a full 3×3 product.
+    elementary: Option<(usize, f64)>,
+}
+
+impl KJoint {
+    fn new(axis: Vector3<f64>, coord: usize) -> Self {
+        let elementary = (0..3).find_map(|k| {
+            let others_zero = (0..3).all(|i| i == k || axis[i] == 0.0);
+            (others_zero && axis[k].abs() == 1.0).then(|| (k, axis[k]))
+        });
+        KJoint {
+            axis,
+            coord,
+            elementary,
+        }
+    }
+
+    /// `r ← r · Rot(axis, angle)`.
+    #[inline]
+    fn rotate(&self, r: &mut Matrix3<f64>, angle: f64) {
+        // The generated code's inlined sin/cos (within 1 ulp of std's, no libm call).
+        let (s, c) = generated::sin_cos(angle);
+        match self.elementary {
+            Some((k, sign)) => {
+                // Rot(e_k, θ) keeps column k; with (i, j) the next two axes cyclically,
+                // col_i ← c col_i + s col_j and col_j ← c col_j − s col_i.
+                let s = sign * s;
+                let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                let ci = r.column(i).into_owned();
+                let cj = r.column(j).into_owned();
+                r.set_column(i, &(ci * c + cj * s));
+                r.set_column(j, &(cj * c - ci * s));
+            }
+            None => {
+                let k = skew(&self.axis);
+                *r *= Matrix3::identity() + k * s + k * k * (1.0 - c);
+            }
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 struct KBody {
     parent: Option<usize>,
     origin: Vector3<f64>,
-    /// (unit axis, coordinate index) in application order.
-    joints: Vec<(Vector3<f64>, usize)>,
+    /// The body's joints in application order.
+    joints: Vec<KJoint>,
     /// Coordinates of this body and all its ancestors (the joints that move it).
     chain: Vec<usize>,
 }
@@ -86,18 +133,18 @@ impl Kinematics {
         let mut bodies: Vec<KBody> = Vec::with_capacity(model.bodies.len());
         let mut coord_body = vec![0; model.nj()];
         for (i, b) in model.bodies.iter().enumerate() {
-            let joints: Vec<(Vector3<f64>, usize)> = b
+            let joints: Vec<KJoint> = b
                 .joints
                 .iter()
-                .map(|j| (Vector3::from(j.axis), j.coordinate))
+                .map(|j| KJoint::new(Vector3::from(j.axis), j.coordinate))
                 .collect();
             let mut chain = b
                 .parent
                 .map(|p| bodies[p].chain.clone())
                 .unwrap_or_default();
-            for &(_, c) in &joints {
-                chain.push(c);
-                coord_body[c] = i;
+            for j in &joints {
+                chain.push(j.coord);
+                coord_body[j.coord] = i;
             }
             bodies.push(KBody {
                 parent: b.parent,
@@ -180,11 +227,12 @@ impl Kinematics {
                     )
                 }
             };
-            for &(a, c) in &b.joints {
-                let axis = r * a;
+            for j in &b.joints {
+                let c = j.coord;
+                let axis = r * j.axis;
                 f.axis[c] = axis;
                 w += axis * v[off + c];
-                r *= axis_rotation(&a, joints[c]);
+                j.rotate(&mut r, joints[c]);
             }
             f.rotation[i] = r;
             f.origin[i] = o;
@@ -242,5 +290,29 @@ mod tests {
         assert!((r - r2).norm() < 1e-14);
         let small = Vector3::new(1e-8, 2e-8, -3e-9);
         assert!((exp_so3(&small) - axis_rotation(&small.normalize(), small.norm())).norm() < 1e-15);
+    }
+
+    #[test]
+    fn joint_rotation_matches_rodrigues() {
+        let r0 = axis_rotation(&Vector3::new(0.2, 0.9, -0.4).normalize(), 1.1);
+        let axes = [
+            Vector3::x(),
+            -Vector3::x(),
+            Vector3::y(),
+            -Vector3::y(),
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::new(0.6, 0.0, 0.8),
+        ];
+        for (n, a) in axes.iter().enumerate() {
+            let j = KJoint::new(*a, 0);
+            assert_eq!(j.elementary.is_some(), n < 6);
+            for angle in [-2.7, -0.3, 0.0, 0.8, 3.0] {
+                let mut r = r0;
+                j.rotate(&mut r, angle);
+                let expect = r0 * axis_rotation(a, angle);
+                assert!((r - expect).norm() < 1e-15, "axis {a:?}, angle {angle}");
+            }
+        }
     }
 }
