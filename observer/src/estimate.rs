@@ -22,6 +22,18 @@
 //! gives the same moment about the shoulder as a pressure growing like r² (flapping velocity
 //! ∝ r). For the Aerobat plates this is about 0.11 m from the shoulder.
 //!
+//! Offline processing ([`Options`]): a recorded log can be processed non-causally, which
+//! removes the two largest errors of the real-time observer on the tethered rig (measured in
+//! [`Options::offline`]'s documentation):
+//!
+//! - [`Velocity::ZeroPhase`]: the joint velocities are re-estimated from the logged (quantized)
+//!   angles by a centred least-squares slope ([`crate::sensors::zero_phase_velocity`]) instead
+//!   of the log's `qd_*` columns (a causal tracker's output on the synthetic rig);
+//! - [`Smoothing::ZeroPhase`]: the residual r of the causal observer is filtered again
+//!   backwards in time with the same pole, so that each channel is the zero-phase low-pass
+//!   K²/(K² + ω²) of τ_ext instead of the first-order K/(K + jω), whose phase lag ω/K is an
+//!   error of 2–4 % at the wingbeat's first harmonics for K = 800.
+//!
 //! Log conventions used here: uniform sampling (checked to 1 %); `tau_NAME` at a row is the
 //! motor command held from that sample to the next (zero-order hold, as a digital controller
 //! issues it), so the observer integrates it exactly over the interval; `lc_*` are samples
@@ -85,6 +97,92 @@ impl std::str::FromStr for Mode {
     }
 }
 
+/// Where the estimator takes the joint velocities from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Velocity {
+    /// The log's `qd_NAME` columns, as recorded.
+    Log,
+    /// Re-estimated from the `q_NAME` columns, zero-phase, over ±`half_window_s` seconds
+    /// ([`crate::sensors::zero_phase_velocity`]). Base velocities stay as logged.
+    ZeroPhase {
+        /// Half-width of the centred window (s).
+        half_window_s: f64,
+    },
+}
+
+/// How the observer's residual is filtered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Smoothing {
+    /// The real-time observer: each channel a first-order low-pass of τ_ext.
+    Causal,
+    /// The causal residual filtered again backwards in time with the same pole: zero phase,
+    /// magnitude K²/(K² + ω²). The last ~5/K seconds of a log carry the backward pass's
+    /// start-up, which is started from the causal value there.
+    ZeroPhase,
+}
+
+/// Settings of [`estimate_log`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// Observer gain K (rad/s), the same on every channel.
+    pub gain: f64,
+    /// Joint velocity source.
+    pub velocity: Velocity,
+    /// Residual filtering.
+    pub smoothing: Smoothing,
+}
+
+/// Default observer gain (rad/s) of [`Options::offline`].
+///
+/// With zero-phase smoothing the lag error is (ω/K)² instead of ω/K, so a lower gain, which
+/// passes less velocity noise, is best. Measured with [`Options::offline`] on six conditions
+/// of the default rig (1.5 s each, 0.25 s warm-up), NRMSE Fx / Fz at K = 500 / 800 / 1200:
+/// 1.7 / 0.9 %, 2.1 / 0.8 %, 2.6 / 0.9 %.
+pub const DEFAULT_OFFLINE_GAIN: f64 = 500.0;
+
+impl Options {
+    /// The real-time estimator at gain `gain`: logged velocities, causal observer.
+    pub fn causal(gain: f64) -> Self {
+        Options {
+            gain,
+            velocity: Velocity::Log,
+            smoothing: Smoothing::Causal,
+        }
+    }
+
+    /// Offline processing of a recorded log at gain [`DEFAULT_OFFLINE_GAIN`]: zero-phase joint
+    /// velocities over ±7 ms and zero-phase smoothing.
+    ///
+    /// Measured on six conditions of the default rig (14-bit encoders, 40 Hz tracker in the
+    /// log, 3 mN load-cell noise; 1.5 s each, 0.25 s warm-up), load-cell mode, NRMSE Fx / Fz:
+    ///
+    /// | velocity | smoothing | K = 500 | K = 800 |
+    /// |---|---|---|---|
+    /// | log (tracker) | causal | 9.3 / 7.6 % | 9.4 / 6.1 % |
+    /// | log (tracker) | zero-phase | 4.9 / 3.4 % | 5.6 / 3.4 % |
+    /// | zero-phase ±7 ms | causal | 4.9 / 4.7 % | 4.0 / 2.9 % |
+    /// | zero-phase ±7 ms | zero-phase | 1.7 / 0.9 % | 2.1 / 0.8 % |
+    ///
+    /// The lag of a causal first-order filter of the true force alone is 4.4 / 4.9 % at
+    /// K = 500 and 2.7 / 3.0 % at K = 800.
+    pub fn offline() -> Self {
+        Options {
+            gain: DEFAULT_OFFLINE_GAIN,
+            velocity: Velocity::ZeroPhase {
+                half_window_s: crate::sensors::DEFAULT_ZERO_PHASE_HALF_WINDOW_S,
+            },
+            smoothing: Smoothing::ZeroPhase,
+        }
+    }
+}
+
+impl Default for Options {
+    /// [`Options::offline`].
+    fn default() -> Self {
+        Options::offline()
+    }
+}
+
 /// Estimated force per sample.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
@@ -98,9 +196,9 @@ pub struct Estimate {
 }
 
 /// Runs the observer over a log of the Aerobat (the compiled `generated::aerobat` model).
-pub fn estimate_log(log: &Log, mode: Mode, gain: f64) -> Result<Estimate, BoxError> {
+pub fn estimate_log(log: &Log, mode: Mode, opts: &Options) -> Result<Estimate, BoxError> {
     let model = crate::sim::aerobat_model()?;
-    estimate_log_with::<generated::aerobat::Model, 8, 14>(&model, log, mode, gain)
+    estimate_log_with::<generated::aerobat::Model, 8, 14>(&model, log, mode, opts)
 }
 
 /// One side for the Joints mode: its centre of pressure and the coordinates that move it.
@@ -301,7 +399,7 @@ pub fn estimate_log_with<D, const NJ: usize, const NV: usize>(
     model: &Model,
     log: &Log,
     mode: Mode,
-    gain: f64,
+    opts: &Options,
 ) -> Result<Estimate, BoxError>
 where
     D: Dynamics<NV, Config = FloatingConfig<NJ>>,
@@ -328,11 +426,30 @@ where
         .iter()
         .map(|c| col(&q_column(c)))
         .collect::<Result<_, _>>()?;
-    let qd: Vec<&[f64]> = model
-        .coordinates
-        .iter()
-        .map(|c| col(&qd_column(c)))
-        .collect::<Result<_, _>>()?;
+    let t = col("t")?;
+    let h = sample_interval(log)?;
+    let reestimated: Vec<Vec<f64>>;
+    let qd: Vec<&[f64]> = match opts.velocity {
+        Velocity::Log => model
+            .coordinates
+            .iter()
+            .map(|c| col(&qd_column(c)))
+            .collect::<Result<_, _>>()?,
+        Velocity::ZeroPhase { half_window_s } => {
+            if !(half_window_s.is_finite() && half_window_s > 0.0) {
+                return Err(format!(
+                    "zero-phase velocity: the half window must be positive, got {half_window_s} s"
+                )
+                .into());
+            }
+            let m = ((half_window_s / h).round() as usize).max(1);
+            reestimated = q
+                .iter()
+                .map(|angles| crate::sensors::zero_phase_velocity(angles, 1.0 / h, m))
+                .collect();
+            reestimated.iter().map(Vec::as_slice).collect()
+        }
+    };
     let tau: Vec<&[f64]> = model
         .coordinates
         .iter()
@@ -346,40 +463,30 @@ where
     } else {
         Vec::new()
     };
-    let t = col("t")?;
-    let h = sample_interval(log)?;
-    let mut obs = MomentumObserver::<D, NV>::uniform(gain, 1.0 / h)?;
+    let mut obs = MomentumObserver::<D, NV>::uniform(opts.gain, 1.0 / h)?;
     let mut cop = if mode == Mode::Joints {
         Some(CopFit::new(model)?)
     } else {
         None
     };
     let n = log.len();
-    let mut out = Estimate {
-        t: t.to_vec(),
-        force: Vec::with_capacity(n),
-        torque: Vec::with_capacity(n),
+    let config = |k: usize| {
+        let cfg = FloatingConfig {
+            rotation: Matrix3::from_fn(|i, j| base[3 * i + j][k]),
+            position: Vector3::new(base[9][k], base[10][k], base[11][k]),
+            joints: SVector::<f64, NJ>::from_fn(|i, _| q[i][k]),
+        };
+        let v =
+            SVector::<f64, NV>::from_fn(|i, _| if i < 6 { base[12 + i][k] } else { qd[i - 6][k] });
+        (cfg, v)
     };
+    let mut residuals = Vec::with_capacity(n);
     let mut held = SVector::<f64, NV>::zeros();
     for k in 0..n {
-        let rotation = Matrix3::from_fn(|i, j| base[3 * i + j][k]);
-        let position = Vector3::new(base[9][k], base[10][k], base[11][k]);
-        let joints = SVector::<f64, NJ>::from_fn(|i, _| q[i][k]);
-        let mut v = SVector::<f64, NV>::zeros();
-        for i in 0..6 {
-            v[i] = base[12 + i][k];
-        }
-        for i in 0..NJ {
-            v[6 + i] = qd[i][k];
-        }
-        let cfg = FloatingConfig {
-            rotation,
-            position,
-            joints,
-        };
+        let (cfg, v) = config(k);
         let mut known = SVector::<f64, NV>::zeros();
         if mode == Mode::LoadCell {
-            let f_world = rotation * Vector3::new(lc[0][k], lc[1][k], lc[2][k]);
+            let f_world = cfg.rotation * Vector3::new(lc[0][k], lc[1][k], lc[2][k]);
             for i in 0..3 {
                 known[i] = -lc[3 + i][k];
                 known[3 + i] = -f_world[i];
@@ -388,30 +495,109 @@ where
         let r = *obs
             .step_held(&cfg, &v, &known, &held)
             .map_err(|e| format!("log line {}: {e}", k + 2))?;
+        residuals.push(r);
         // The command issued at this sample acts over the next interval.
         for i in 0..NJ {
             held[6 + i] = tau[i][k];
         }
-        match mode {
-            Mode::Free | Mode::LoadCell => {
+    }
+    if opts.smoothing == Smoothing::ZeroPhase {
+        smooth_backward(&mut residuals, opts.gain * h);
+    }
+    let mut out = Estimate {
+        t: t.to_vec(),
+        force: Vec::with_capacity(n),
+        torque: Vec::with_capacity(n),
+    };
+    for (k, r) in residuals.iter().enumerate() {
+        match cop.as_mut() {
+            None => {
                 out.force.push([r[3], r[4], r[5]]);
                 out.torque.push([r[0], r[1], r[2]]);
             }
-            Mode::Joints => {
-                let total = match cop.as_mut() {
-                    Some(c) => c.fit(
-                        &rotation,
-                        &position,
-                        joints.as_slice(),
-                        v.as_slice(),
-                        &r.as_slice()[6..],
-                    ),
-                    None => Vector3::zeros(),
-                };
+            Some(c) => {
+                let (cfg, v) = config(k);
+                let total = c.fit(
+                    &cfg.rotation,
+                    &cfg.position,
+                    cfg.joints.as_slice(),
+                    v.as_slice(),
+                    &r.as_slice()[6..],
+                );
                 out.force.push([total.x, total.y, total.z]);
                 out.torque.push([f64::NAN; 3]);
             }
         }
     }
     Ok(out)
+}
+
+/// The backward pass of [`Smoothing::ZeroPhase`], in place: y_k = a y_{k+1} + (1 − a)(x_k +
+/// x_{k+1})/2 with a = e^{−K h}, started at y = x on the last sample. The forward observer
+/// (exact for a held interval mean) lags by 1/K on average and this pass, with the trapezoid
+/// average, leads by 1/K, so the pair has no delay and a unit DC gain.
+fn smooth_backward<const NV: usize>(x: &mut [SVector<f64, NV>], kh: f64) {
+    let a = (-kh).exp();
+    let Some(last) = x.len().checked_sub(1) else {
+        return;
+    };
+    let mut next_in = x[last];
+    for k in (0..last).rev() {
+        let input = x[k];
+        x[k] = a * x[k + 1] + (1.0 - a) * 0.5 * (input + next_in);
+        next_in = input;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    /// Forward observer pole then `smooth_backward` on a sinusoid: zero phase and magnitude
+    /// K²/(K² + ω²), unlike the causal K/(K + jω).
+    #[test]
+    fn backward_pass_cancels_the_lag() {
+        let (k, rate, f): (f64, f64, f64) = (500.0, 7000.0, 16.0);
+        let h = 1.0 / rate;
+        let (a, w) = ((-k * h).exp(), TAU * f);
+        let n = 14_000;
+        // Forward: the observer's exact step on the interval mean of u = sin(ωt).
+        let mut r = 0.0;
+        let mut x = vec![SVector::<f64, 1>::zeros(); n];
+        for (i, xi) in x.iter_mut().enumerate().skip(1) {
+            let (t0, t1) = ((i - 1) as f64 * h, i as f64 * h);
+            let mean = ((w * t0).cos() - (w * t1).cos()) / (w * h);
+            r = a * r + (1.0 - a) * mean;
+            xi[0] = r;
+        }
+        let causal: Vec<f64> = x.iter().map(|v| v[0]).collect();
+        let causal_err = |i: usize| causal[i] - (w * i as f64 * h).sin();
+        smooth_backward(&mut x, k * h);
+        let gain = k * k / (k * k + w * w);
+        let (mut worst, mut worst_causal) = (0.0f64, 0.0f64);
+        for i in 2000..n - 2000 {
+            let expected = gain * (w * i as f64 * h).sin();
+            worst = worst.max((x[i][0] - expected).abs());
+            worst_causal = worst_causal.max(causal_err(i).abs());
+        }
+        assert!(worst < 2e-4, "zero-phase error {worst}");
+        // The causal filter's lag alone is ≈ ω/K = 20 % of the amplitude here.
+        assert!(worst_causal > 0.15, "{worst_causal}");
+    }
+
+    #[test]
+    fn backward_pass_keeps_constants_and_short_inputs() {
+        let mut x = vec![SVector::<f64, 2>::new(1.5, -2.0); 50];
+        smooth_backward(&mut x, 0.1);
+        assert!(
+            x.iter()
+                .all(|v| (v[0] - 1.5).abs() < 1e-15 && (v[1] + 2.0).abs() < 1e-15)
+        );
+        let mut empty: Vec<SVector<f64, 2>> = Vec::new();
+        smooth_backward(&mut empty, 0.1);
+        let mut one = vec![SVector::<f64, 1>::new(3.0)];
+        smooth_backward(&mut one, 0.1);
+        assert_eq!(one[0][0], 3.0);
+    }
 }

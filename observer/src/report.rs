@@ -208,10 +208,15 @@ impl Report {
             let _ = writeln!(s, "\n{title}");
             let _ = writeln!(
                 s,
-                "{:<20} {:>9} {:>9} {:>9}   {:>7} {:>7} {:>7}",
+                "{:<26} {:>9} {:>9} {:>9}   {:>7} {:>7} {:>7}",
                 "estimator", "RMSE Fx", "RMSE Fy", "RMSE Fz", "NRMSE x", "NRMSE y", "NRMSE z"
             );
-            for name in ESTIMATORS {
+            let extra = self
+                .estimators
+                .keys()
+                .map(String::as_str)
+                .filter(|k| !ESTIMATORS.contains(k));
+            for name in ESTIMATORS.into_iter().chain(extra) {
                 if let Some(sc) = self.estimators.get(name) {
                     let (r, n) = match pick {
                         Target::Truth => (sc.rmse_vs_truth, sc.nrmse_vs_truth),
@@ -223,7 +228,7 @@ impl Report {
                     };
                     let _ = writeln!(
                         s,
-                        "{:<20} {:>9.4} {:>9.4} {:>9.4}   {:>7} {:>7} {:>7}",
+                        "{:<26} {:>9.4} {:>9.4} {:>9.4}   {:>7} {:>7} {:>7}",
                         name,
                         r[0],
                         r[1],

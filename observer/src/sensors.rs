@@ -378,35 +378,66 @@ fn place_poles(h: f64, target: [f64; 3]) -> [f64; 3] {
 /// Savitzky–Golay) fitted over a centred window of ±`half_window` samples,
 /// `v_i = Σ k θ_{i+k} / (h Σ k²)`. It has no lag; for a sinusoid its gain is
 /// 3(sin x − x cos x)/x³ ≈ 1 − x²/10 with x = ω·half_window·h, and quantization noise is reduced
-/// by √(Σk²). Near the ends the window shrinks symmetrically (the first and last samples use
-/// a one-sided difference). Returns one velocity per angle.
+/// by √(Σk²).
+///
+/// Within `half_window` samples of either end the centred window does not fit, so the window
+/// keeps its length and is shifted inside the record, and the velocity is the slope at sample
+/// i of a least-squares quadratic: exact for quadratics, unbiased where a straight line
+/// through an off-centre window would read the curvature as velocity, and with a noise of the
+/// same order as in the interior (a shrinking window, down to a one-sample difference at the
+/// very end, would pass a whole count per sample: ±2.7 rad/s at 7 kHz and 14 bits, which the
+/// momentum observer turns into a force of order 1 N). Records shorter than the window use
+/// the whole record. Returns one velocity per angle.
 pub fn zero_phase_velocity(angles: &[f64], rate_hz: f64, half_window: usize) -> Vec<f64> {
     let n = angles.len();
     if n < 2 {
         return vec![0.0; n];
     }
+    let m = half_window.max(1);
+    let len = (2 * m + 1).min(n);
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
-        let m = half_window.min(i).min(n - 1 - i);
-        if m == 0 {
-            // End samples: one-sided first difference.
-            let d = if i == 0 {
-                angles[1] - angles[0]
-            } else {
-                angles[i] - angles[i - 1]
-            };
-            out.push(d * rate_hz);
-            continue;
+        if i >= m && i + m < n {
+            let mut num = 0.0;
+            for k in 1..=m {
+                num += k as f64 * (angles[i + k] - angles[i - k]);
+            }
+            let mf = m as f64;
+            let sum_k2 = mf * (mf + 1.0) * (2.0 * mf + 1.0) / 3.0; // Σ_{k=−m..m} k²
+            out.push(num * rate_hz / sum_k2);
+        } else {
+            let lo = i.saturating_sub(m).min(n - len);
+            out.push(edge_slope(&angles[lo..lo + len], i - lo) * rate_hz);
         }
-        let mut num = 0.0;
-        for k in 1..=m {
-            num += k as f64 * (angles[i + k] - angles[i - k]);
-        }
-        let mf = m as f64;
-        let sum_k2 = mf * (mf + 1.0) * (2.0 * mf + 1.0) / 3.0; // Σ_{k=−m..m} k²
-        out.push(num * rate_hz / sum_k2);
     }
     out
+}
+
+/// Slope (per sample) at index `at` of the least-squares quadratic through `window`; a line
+/// when the window has only two samples.
+fn edge_slope(window: &[f64], at: usize) -> f64 {
+    let origin = window[at];
+    // Normal equations in the offset x = j − at, with θ taken relative to θ_at.
+    let (mut s, mut t) = ([0.0; 5], [0.0; 3]);
+    for (j, &theta) in window.iter().enumerate() {
+        let x = j as f64 - at as f64;
+        let y = theta - origin;
+        let mut p = 1.0;
+        for (k, sk) in s.iter_mut().enumerate() {
+            *sk += p;
+            if k < 3 {
+                t[k] += p * y;
+            }
+            p *= x;
+        }
+    }
+    if window.len() < 3 {
+        // Line: slope = (n Σxy − Σx Σy) / (n Σx² − (Σx)²).
+        return (s[0] * t[1] - s[1] * t[0]) / (s[0] * s[2] - s[1] * s[1]);
+    }
+    let a = nalgebra::Matrix3::new(s[0], s[1], s[2], s[1], s[2], s[3], s[2], s[3], s[4]);
+    let b = nalgebra::Vector3::new(t[0], t[1], t[2]);
+    a.lu().solve(&b).map_or(0.0, |c| c[1])
 }
 
 /// The encoders of all joints of a model, each with its velocity estimator.
@@ -881,10 +912,42 @@ mod tests {
         let rms = (se / (n - 2 * m) as f64).sqrt();
         assert!(rms < 0.01, "noise {rms}");
         assert!((se / sv).sqrt() < 5e-4);
-        // Exact on a line, including the ends.
-        let line: Vec<f64> = (0..50).map(|k| 0.2 + 3.0 * k as f64 / rate).collect();
-        for vk in zero_phase_velocity(&line, rate, 10) {
-            assert!((vk - 3.0).abs() < 1e-9, "{vk}");
+        // The ends (a shifted quadratic fit): the error is the fit's bias from the cubic term
+        // (≈ 0.1 rad/s here), under 1 % of the velocity amplitude; a one-sample difference
+        // would be off by up to a count per sample, 2.7 rad/s.
+        let (mut se_end, mut count) = (0.0, 0);
+        for (k, vk) in v.iter().enumerate() {
+            if k < m || k + m >= n {
+                let truth = amp * w * (w * k as f64 / rate).cos();
+                se_end += (vk - truth).powi(2);
+                count += 1;
+            }
+        }
+        let rms_end = (se_end / count as f64).sqrt();
+        println!("zero-phase velocity RMS error: interior {rms}, ends {rms_end} rad/s");
+        assert!(
+            rms_end < 0.01 * amp * w,
+            "end error {rms_end} (interior {rms})"
+        );
+        // Exact on a line and on a quadratic, including the ends and a record shorter than the
+        // window.
+        for len in [50, 7, 2] {
+            let line: Vec<f64> = (0..len).map(|k| 0.2 + 3.0 * k as f64 / rate).collect();
+            for vk in zero_phase_velocity(&line, rate, 10) {
+                assert!((vk - 3.0).abs() < 1e-9, "{vk}");
+            }
+        }
+        let quad = |k: usize| {
+            let t = k as f64 / rate;
+            (0.2 + 3.0 * t + 40.0 * t * t, 3.0 + 80.0 * t)
+        };
+        let q: Vec<f64> = (0..60).map(|k| quad(k).0).collect();
+        for (k, vk) in zero_phase_velocity(&q, rate, 10).iter().enumerate() {
+            assert!(
+                (vk - quad(k).1).abs() < 1e-8,
+                "sample {k}: {vk} vs {}",
+                quad(k).1
+            );
         }
         assert_eq!(zero_phase_velocity(&[1.0], rate, 3), vec![0.0]);
     }

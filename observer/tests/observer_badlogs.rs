@@ -37,7 +37,7 @@ fn observe(d: &Path, name: &str, text: &str) -> Result<(), String> {
     run(Args {
         log: p,
         mode: Mode::LoadCell,
-        gain: 500.0,
+        estimate: Default::default(),
         out: d.join(format!("{name}.out")),
     })
     .map_err(|e| e.to_string())

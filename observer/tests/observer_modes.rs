@@ -4,15 +4,20 @@
 mod sim_support;
 
 use generated::aerobat::Model as A;
-use observer::estimate::{DEFAULT_GAIN, Mode, estimate_log};
+use observer::estimate::{DEFAULT_GAIN, Mode, Options, estimate_log};
 use observer::log::Log;
 use observer::sensors::SensorConfig;
 use observer::sim::*;
 
 const SKIP: usize = 350;
 
+/// NRMSE of the real-time (causal) observer at gain `gain`.
 fn nrmse(log: &Log, mode: Mode, gain: f64) -> ([f64; 3], f64) {
-    let est = estimate_log(log, mode, gain).unwrap();
+    nrmse_with(log, mode, &Options::causal(gain))
+}
+
+fn nrmse_with(log: &Log, mode: Mode, opts: &Options) -> ([f64; 3], f64) {
+    let est = estimate_log(log, mode, opts).unwrap();
     let mut axes = [0.0; 3];
     let (mut se, mut st) = (0.0, 0.0);
     for (i, c) in ["aero_fx", "aero_fy", "aero_fz"].iter().enumerate() {
@@ -68,7 +73,7 @@ fn free_flight_tracks_true_force() {
     // The torque mapping (body frame, about the body origin): the pitch torque is the one the
     // symmetric gait produces. It has more high harmonics than the force, so check the mapping
     // at a gain where the lag is small.
-    let est = estimate_log(&clean, Mode::Free, 2000.0).unwrap();
+    let est = estimate_log(&clean, Mode::Free, &Options::causal(2000.0)).unwrap();
     let truth = &clean.column("aero_ty").unwrap()[SKIP..];
     let ty: Vec<f64> = est.torque[SKIP..].iter().map(|t| t[1]).collect();
     let e = sim_support::nrmse(&ty, truth);
@@ -98,18 +103,41 @@ fn load_cell_mode_on_the_tethered_rig() {
         axes[0], axes[2]
     );
     assert!(vec <= 0.05);
-    // Default noise (14-bit encoders): the encoder velocity noise dominates; the 5 % target is
-    // NOT met at this condition (see the report). Guard the measured level against regressions.
-    let (axes, vec) = nrmse(
-        &log(RigKind::Tethered, COND, &noisy()),
-        Mode::LoadCell,
-        DEFAULT_GAIN,
-    );
+    // Default noise (14-bit encoders, 40 Hz tracker velocities in the log). Real time (causal
+    // observer on the logged velocities): the tracker's velocity noise and the observer's lag
+    // dominate, and the 5 % target is NOT met; guard the measured level against regressions.
+    let default_noise = log(RigKind::Tethered, COND, &noisy());
+    let (axes, vec) = nrmse(&default_noise, Mode::LoadCell, DEFAULT_GAIN);
     println!(
-        "load cell, default noise (14-bit encoders): NRMSE {vec:.4} (Fx {:.4}, Fz {:.4})",
+        "load cell, default noise (14-bit encoders), real time: NRMSE {vec:.4} (Fx {:.4}, Fz {:.4})",
         axes[0], axes[2]
     );
     assert!(vec <= 0.15);
+    // Offline processing of the same log (zero-phase velocities from the quantized angles,
+    // zero-phase smoothing): the 5 % target is met on the force and on Fz. This low-wind
+    // condition's Fx is small (RMS ≈ 8 mN), and its error is the load cell's own noise
+    // through the zero-phase filter K²/(K² + ω²): σ √(K / (4 f_s)) = 0.40 mN for σ = 3 mN,
+    // K = 500 rad/s, f_s = 7 kHz. (Pooled over the held-out conditions of `reproduce`, Fx is
+    // within 5 % as well.)
+    let offline = Options::offline();
+    let (axes, vec) = nrmse_with(&default_noise, Mode::LoadCell, &offline);
+    let est = estimate_log(&default_noise, Mode::LoadCell, &offline).unwrap();
+    let truth_fx = &default_noise.column("aero_fx").unwrap()[SKIP..];
+    let fx_rmse = (est.force[SKIP..]
+        .iter()
+        .zip(truth_fx)
+        .map(|(e, t)| (e[0] - t).powi(2))
+        .sum::<f64>()
+        / truth_fx.len() as f64)
+        .sqrt();
+    let floor = 3e-3 * (offline.gain / (4.0 * 7000.0)).sqrt();
+    println!(
+        "load cell, default noise (14-bit encoders), offline: NRMSE {vec:.4} (Fx {:.4}, Fz {:.4}); \
+         Fx RMSE {fx_rmse:.2e} N, load-cell noise floor {floor:.2e} N",
+        axes[0], axes[2]
+    );
+    assert!(vec <= 0.05 && axes[2] <= 0.05);
+    assert!(fx_rmse <= 1.5 * floor);
     // Finer encoders: with 16 and 18 bits, a faster velocity tracker (80 Hz: less lag, the
     // quantization noise it would pass is smaller) and the gain raised to 1000 rad/s since the
     // data are cleaner (DEFAULT_GAIN's documentation), the target is met.
@@ -150,7 +178,7 @@ fn joints_only_mode_is_reported() {
     );
     // Worse than the load cell (one centre of pressure per side), but a real estimate.
     assert!(vec.is_finite() && vec < 0.6, "{vec}");
-    let est = estimate_log(&clean, Mode::Joints, DEFAULT_GAIN).unwrap();
+    let est = estimate_log(&clean, Mode::Joints, &Options::causal(DEFAULT_GAIN)).unwrap();
     assert!(est.torque.iter().all(|t| t.iter().all(|x| x.is_nan())));
 }
 

@@ -5,7 +5,7 @@
 //! body frame, N·m).
 
 use super::CliResult;
-use crate::estimate::{DEFAULT_GAIN, Mode, estimate_log};
+use crate::estimate::{Mode, estimate_log};
 use crate::log::{Log, required_columns};
 use std::path::PathBuf;
 
@@ -18,9 +18,9 @@ pub struct Args {
     /// Estimation mode: free, loadcell or joints.
     #[arg(long)]
     pub mode: Mode,
-    /// Observer gain K (rad/s), the same on every channel.
-    #[arg(long, default_value_t = DEFAULT_GAIN)]
-    pub gain: f64,
+    /// Estimator settings.
+    #[command(flatten)]
+    pub estimate: super::EstimateArgs,
     /// Output CSV.
     #[arg(long)]
     pub out: PathBuf,
@@ -32,8 +32,9 @@ pub fn run(args: Args) -> CliResult {
     let coords: Vec<&str> = model.coordinates.iter().map(String::as_str).collect();
     let required = required_columns(&coords, true, args.mode == Mode::LoadCell);
     let log = Log::read_with(&args.log, &required)?;
-    let est = estimate_log(&log, args.mode, args.gain)
-        .map_err(|e| format!("{}: {e}", args.log.display()))?;
+    let opts = args.estimate.options()?;
+    let est =
+        estimate_log(&log, args.mode, &opts).map_err(|e| format!("{}: {e}", args.log.display()))?;
     let with_torque = args.mode != Mode::Joints;
     let mut cols: Vec<String> = ["t", "fx", "fy", "fz"]
         .iter()

@@ -38,9 +38,9 @@ pub struct Args {
     /// Seed of the sensor noise, the split and the training.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Observer gain K (rad/s), the same on every channel.
-    #[arg(long, default_value_t = estimate::DEFAULT_GAIN)]
-    pub gain: f64,
+    /// Estimator settings of the observer rows (offline processing by default).
+    #[command(flatten)]
+    pub estimate: super::EstimateArgs,
     /// Training epochs per regression (default: the regression's default, 6 with --quick).
     #[arg(long)]
     pub epochs: Option<usize>,
@@ -55,6 +55,8 @@ struct Condition {
     t: Vec<f64>,
     truth: Vec<[f64; 3]>,
     measured: Vec<[f64; 3]>,
+    /// The real-time load-cell observer (causal, logged velocities).
+    causal: Vec<[f64; 3]>,
     joints: Vec<[f64; 3]>,
     paper: Features,
     phase: Features,
@@ -64,9 +66,7 @@ struct Condition {
 pub fn run(args: Args) -> CliResult {
     let start = Instant::now();
     let mut timings = Timings::default();
-    if !(args.gain.is_finite() && args.gain > 0.0) {
-        return Err(format!("--gain must be positive, got {}", args.gain).into());
-    }
+    let est_opts = args.estimate.options()?;
     if !(args.warmup.is_finite() && args.warmup >= 0.0) {
         return Err(format!("--warmup must be non-negative, got {}", args.warmup).into());
     }
@@ -105,8 +105,9 @@ pub fn run(args: Args) -> CliResult {
 
     // 2. Observe: read each log back and run the observer in both tethered modes.
     eprintln!(
-        "[2/4] observe: load-cell and joints-only observers, K = {} rad/s",
-        args.gain
+        "[2/4] observe: load-cell and joints-only observers ({est_opts:?}); real-time load-cell \
+         observer (K = {} rad/s)",
+        estimate::DEFAULT_GAIN
     );
     let t0 = Instant::now();
     let bar = progress(manifest.conditions.len(), "observe");
@@ -114,7 +115,7 @@ pub fn run(args: Args) -> CliResult {
         .conditions
         .par_iter()
         .map(|entry| {
-            let c = observe_condition(&gen_opts.out_dir, entry, args.gain);
+            let c = observe_condition(&gen_opts.out_dir, entry, &est_opts);
             bar.inc(1);
             c
         })
@@ -180,6 +181,7 @@ pub fn run(args: Args) -> CliResult {
         for (name, est) in [
             ("observer_loadcell", &c.measured),
             ("observer_joints", &c.joints),
+            ("observer_loadcell_causal", &c.causal),
             ("regression_paper", &paper),
             ("regression_phase", &phase),
         ] {
@@ -221,7 +223,15 @@ pub fn run(args: Args) -> CliResult {
     settings.insert("quick".into(), args.quick.into());
     settings.insert("seconds_per_condition".into(), gen_opts.seconds.into());
     settings.insert("seed".into(), args.seed.into());
-    settings.insert("observer_gain_rad_s".into(), args.gain.into());
+    settings.insert("observer_gain_rad_s".into(), est_opts.gain.into());
+    settings.insert(
+        "observer_processing".into(),
+        serde_json::json!({
+            "velocity": format!("{:?}", est_opts.velocity),
+            "smoothing": format!("{:?}", est_opts.smoothing),
+            "observer_loadcell_causal": format!("{:?}", estimate::Options::causal(estimate::DEFAULT_GAIN)),
+        }),
+    );
     settings.insert("warmup_s".into(), args.warmup.into());
     settings.insert(
         "regression_preset".into(),
@@ -303,13 +313,15 @@ fn first_after(t: &[f64], warmup: f64) -> usize {
 fn observe_condition(
     dir: &Path,
     entry: &ManifestEntry,
-    gain: f64,
+    opts: &estimate::Options,
 ) -> Result<Condition, Box<dyn std::error::Error + Send + Sync>> {
     let path = dir.join(&entry.file);
     let log = Log::read(&path)?;
     let named = |e: Box<dyn std::error::Error + Send + Sync>| format!("{}: {e}", path.display());
-    let measured = estimate::estimate_log(&log, Mode::LoadCell, gain).map_err(named)?;
-    let joints = estimate::estimate_log(&log, Mode::Joints, gain).map_err(named)?;
+    let measured = estimate::estimate_log(&log, Mode::LoadCell, opts).map_err(named)?;
+    let joints = estimate::estimate_log(&log, Mode::Joints, opts).map_err(named)?;
+    let realtime = estimate::Options::causal(estimate::DEFAULT_GAIN);
+    let causal = estimate::estimate_log(&log, Mode::LoadCell, &realtime).map_err(named)?;
     let truth = regression::truth_target(&log).map_err(named)?;
     let paper = regression::features_from_log(&log, FeatureSet::Paper)
         .map_err(|e| format!("{}: {e}", path.display()))?;
@@ -320,6 +332,7 @@ fn observe_condition(
         t: log.require("t")?.to_vec(),
         truth,
         measured: measured.force,
+        causal: causal.force,
         joints: joints.force,
         paper,
         phase,

@@ -64,9 +64,9 @@ pub struct Args {
     /// Training target.
     #[arg(long, value_enum, default_value_t = Target::LoadCell)]
     pub target: Target,
-    /// Observer gain K (rad/s) of the load-cell target.
-    #[arg(long, default_value_t = crate::estimate::DEFAULT_GAIN)]
-    pub gain: f64,
+    /// Estimator settings of the load-cell target.
+    #[command(flatten)]
+    pub estimate: super::EstimateArgs,
 }
 
 fn print_stats(name: &str, s: &ErrorStats) {
@@ -99,9 +99,7 @@ pub fn run(args: Args) -> CliResult {
     };
     cfg.test_fraction = args.test_fraction;
     cfg.validate()?;
-    if !(args.gain.is_finite() && args.gain > 0.0) {
-        return Err(format!("--gain must be positive, got {}", args.gain).into());
-    }
+    let estimate = args.estimate.options()?;
 
     let entries = read_manifest(&args.data)?;
     let ids: Vec<usize> = entries.iter().map(|e| e.id).collect();
@@ -125,7 +123,7 @@ pub fn run(args: Args) -> CliResult {
         args.target
     );
 
-    let load_cell = regression::load_cell_target(args.gain);
+    let load_cell = regression::load_cell_target(estimate);
     let target: ReferenceFn<'_> = match args.target {
         Target::LoadCell => &load_cell,
         Target::Truth => &truth_target,

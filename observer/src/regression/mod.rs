@@ -616,7 +616,7 @@ pub fn evaluate(
 /// The inertia-compensated load-cell measurement of the aerodynamic force (the momentum
 /// observer in load-cell mode, DESIGN §5): the training target of the CLI and the report.
 pub fn load_cell_target(
-    gain: f64,
+    opts: crate::estimate::Options,
 ) -> impl Fn(&crate::log::Log) -> Result<Vec<[f64; 3]>, BoxError> + Sync {
-    move |log| Ok(crate::estimate::estimate_log(log, crate::estimate::Mode::LoadCell, gain)?.force)
+    move |log| Ok(crate::estimate::estimate_log(log, crate::estimate::Mode::LoadCell, &opts)?.force)
 }
