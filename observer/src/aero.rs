@@ -59,22 +59,25 @@ fn drag_slope(alpha_deg: f64) -> f64 {
 /// Nodes per half of the coefficient table.
 const TABLE_NODES: usize = 257;
 
-/// Dickinson's C_L and C_D tabulated against sin α on 0–45° and against cos α on 45–90° (both
-/// variables in [0, √½], where α is a smooth function of them), with exact slopes, evaluated by
-/// cubic Hermite interpolation. It agrees with [`lift_coefficient`] and [`drag_coefficient`] to
-/// about 1e-9 (tested) and needs no trigonometric call per strip: the strip geometry already
-/// gives sin α = |û·n| and cos α, and the strips' trigonometry was most of a simulation step.
+/// Dickinson's C_L and C_D tabulated against tan α on 0–45° and against cot α on 45–90° (both
+/// variables in [0, 1], where α = atan x or 90° − atan x is smooth), with exact slopes,
+/// evaluated by cubic Hermite interpolation. It agrees with [`lift_coefficient`] and
+/// [`drag_coefficient`] to about 1e-10 (tested) and needs no trigonometric call per strip: the
+/// strip geometry gives the air velocity's normal and chordwise components, whose ratio is
+/// tan α, with one division and no square root on the way to the table.
 ///
 /// Each interval's Hermite cubic is stored expanded in powers of the local coordinate t (one
 /// 64-byte row per interval: C_L's four coefficients, then C_D's), so an evaluation is one row
 /// read and two Horner chains.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CoefficientTable {
-    /// Per interval of the sin-α half then the cos-α half: C_L = c0 + c1 t + c2 t² + c3 t³
+    /// Per interval of the tan-α half then the cot-α half: C_L = c0 + c1 t + c2 t² + c3 t³
     /// (entries 0..4) and likewise C_D (entries 4..8), t ∈ [0, 1] across the interval.
     rows: Vec<[f64; 8]>,
-    inv_step: f64,
 }
+
+/// Intervals per half of the table (so x = tan α or cot α is cut into steps of 1/INTERVALS).
+const INTERVALS: usize = TABLE_NODES - 1;
 
 /// The cubic through (0, y0), (1, y1) with slopes m0, m1 (per unit t), as c0 + c1 t + c2 t² + c3 t³.
 fn hermite_coefficients(y0: f64, m0: f64, y1: f64, m1: f64) -> [f64; 4] {
@@ -88,19 +91,18 @@ fn hermite_coefficients(y0: f64, m0: f64, y1: f64, m1: f64) -> [f64; 4] {
 
 impl Default for CoefficientTable {
     fn default() -> Self {
-        let top = std::f64::consts::FRAC_1_SQRT_2;
-        let step = top / (TABLE_NODES - 1) as f64;
+        let step = 1.0 / INTERVALS as f64;
         let deg = 180.0 / std::f64::consts::PI;
-        let mut rows = Vec::with_capacity(2 * (TABLE_NODES - 1));
+        let mut rows = Vec::with_capacity(2 * INTERVALS);
         for half in 0..2 {
             // Per node: (C_L, dC_L·step, C_D, dC_D·step).
             let node = |i: usize| {
                 let x = i as f64 * step;
-                // α(x) and dα/dx in degrees: x = sin α on the first half, cos α on the second.
+                // α(x) and dα/dx in degrees: x = tan α on the first half, cot α on the second.
                 let (alpha, dadx) = if half == 0 {
-                    (x.asin() * deg, deg / (1.0 - x * x).sqrt())
+                    (x.atan() * deg, deg / (1.0 + x * x))
                 } else {
-                    (x.acos() * deg, -deg / (1.0 - x * x).sqrt())
+                    (90.0 - x.atan() * deg, -deg / (1.0 + x * x))
                 };
                 [
                     lift_coefficient(alpha),
@@ -109,17 +111,14 @@ impl Default for CoefficientTable {
                     drag_slope(alpha) * dadx * step,
                 ]
             };
-            for i in 0..TABLE_NODES - 1 {
+            for i in 0..INTERVALS {
                 let (a, b) = (node(i), node(i + 1));
                 let l = hermite_coefficients(a[0], a[1], b[0], b[1]);
                 let d = hermite_coefficients(a[2], a[3], b[2], b[3]);
                 rows.push([l[0], l[1], l[2], l[3], d[0], d[1], d[2], d[3]]);
             }
         }
-        CoefficientTable {
-            rows,
-            inv_step: 1.0 / step,
-        }
+        CoefficientTable { rows }
     }
 }
 
@@ -130,16 +129,20 @@ impl CoefficientTable {
         self.eval_sin_cos(a.sin(), a.cos())
     }
 
-    /// (C_L, C_D) from sin α and cos α (both in [0, 1], α in 0–90°).
+    /// (C_L, C_D) from sin α and cos α (both in [0, 1], α in 0–90°); any common positive
+    /// factor is allowed, so the components |u·n| and |u·c| of the air velocity do as well.
     #[inline]
     pub fn eval_sin_cos(&self, sin_a: f64, cos_a: f64) -> (f64, f64) {
-        let (x, base) = if sin_a <= cos_a {
-            (sin_a.max(0.0), 0)
+        let (sin_a, cos_a) = (sin_a.max(0.0), cos_a.max(0.0));
+        let (lo, hi, base) = if sin_a <= cos_a {
+            (sin_a, cos_a, 0)
         } else {
-            (cos_a.max(0.0), TABLE_NODES - 1)
+            (cos_a, sin_a, INTERVALS)
         };
-        let u = x * self.inv_step;
-        let i = (u as usize).min(TABLE_NODES - 2);
+        // x = tan α (first half) or cot α (second half), in [0, 1].
+        let x = if hi > 0.0 { lo / hi } else { 0.0 };
+        let u = x * INTERVALS as f64;
+        let i = (u as usize).min(INTERVALS - 1);
         let t = u - i as f64;
         let c = &self.rows[base + i];
         (
@@ -393,14 +396,12 @@ impl Aero {
                 if speed2 < 1e-24 {
                     continue;
                 }
-                let speed = speed2.sqrt();
-                let inv = 1.0 / speed;
-                let sin_a = (uz.abs() * inv).min(1.0);
-                let cos_a = (ux.abs() * inv).min(1.0);
-                let (cl, cd) = self.table.eval_sin_cos(sin_a, cos_a);
-                let k = p.half_rho_area * speed;
+                // sin α : cos α = |u_z| : |u_x|; the square root is off the table's path.
+                let (cl, cd) = self.table.eval_sin_cos(uz.abs(), ux.abs());
+                let k = p.half_rho_area * speed2.sqrt();
                 let (mut sx, mut sz) = (k * cd * ux, k * cd * uz);
-                if cos_a > 1e-12 {
+                // No lift direction at α = 90° (cos α ≤ 1e-12, as in `strip_force`).
+                if ux * ux > 1e-24 * speed2 {
                     let kl = if (uz < 0.0) != (ux < 0.0) {
                         -k * cl
                     } else {

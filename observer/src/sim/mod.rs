@@ -9,7 +9,8 @@
 //! ever moves by exact rotations and stays on SO(3) to round-off (tested), with no
 //! re-orthonormalization.
 //!
-//! - **Free flight**: the whole 14×14 system, v̇ = M⁻¹(τ − C v − G) by a static Cholesky solve.
+//! - **Free flight**: the whole 14×14 system, v̇ = M⁻¹(τ − C v − G) by a static Cholesky solve
+//!   (on the stack, unrolled for the static size).
 //! - **Tethered rig**: the body is clamped at R_B = R_y(pitch), p_B = 0, v_B = 0, so only the
 //!   joint block moves: θ̈ = M_jj⁻¹ (τ_j − (C v + G)_j) (8×8 Cholesky). The clamp's
 //!   generalized force is what the body rows then need:
@@ -246,6 +247,56 @@ struct Eval<const NV: usize> {
     aero: Wrench,
 }
 
+/// Solves `A x = b` for the symmetric positive-definite N×N block of `m` at (`off`, `off`)
+/// (reading its lower triangle only) and the matching rows of `rhs`, by a Cholesky
+/// factorization A = L Lᵀ on the stack. `None` when the block is not positive definite (or not
+/// finite). Written out for the static size, so the loops unroll; nalgebra's generic
+/// factorization and triangular solves were a tenth of a simulation step.
+fn cholesky_solve<const N: usize, const NV: usize>(
+    m: &SMatrix<f64, NV, NV>,
+    rhs: &SVector<f64, NV>,
+    off: usize,
+) -> Option<SVector<f64, N>> {
+    let mut l = [[0.0f64; N]; N];
+    let mut inv_diag = [0.0f64; N];
+    for j in 0..N {
+        let mut d = m[(off + j, off + j)];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        // Also false for NaN.
+        if !(d > 0.0) {
+            return None;
+        }
+        let inv = 1.0 / d.sqrt();
+        inv_diag[j] = inv;
+        for i in j + 1..N {
+            let mut x = m[(off + i, off + j)];
+            for k in 0..j {
+                x -= l[i][k] * l[j][k];
+            }
+            l[i][j] = x * inv;
+        }
+    }
+    // L y = b, then Lᵀ x = y.
+    let mut x = [0.0f64; N];
+    for i in 0..N {
+        let mut y = rhs[off + i];
+        for k in 0..i {
+            y -= l[i][k] * x[k];
+        }
+        x[i] = y * inv_diag[i];
+    }
+    for i in (0..N).rev() {
+        let mut y = x[i];
+        for k in i + 1..N {
+            y -= l[k][i] * x[k];
+        }
+        x[i] = y * inv_diag[i];
+    }
+    Some(SVector::from(x))
+}
+
 /// dexp⁻¹ of so(3), truncated after the ξ² term (fourth-order accurate in RKMK).
 fn dexpinv(xi: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
     let xw = xi.cross(w);
@@ -331,11 +382,9 @@ where
     fn accel(rig: RigKind, e: &Eval<NV>, tau: &SVector<f64, NV>) -> Option<SVector<f64, NV>> {
         let rhs = tau - e.b;
         match rig {
-            RigKind::Free => e.m.cholesky().map(|c| c.solve(&rhs)),
+            RigKind::Free => cholesky_solve::<NV, NV>(&e.m, &rhs, 0),
             RigKind::Tethered => {
-                let mjj: SMatrix<f64, NJ, NJ> = e.m.fixed_view::<NJ, NJ>(6, 6).into_owned();
-                let rj: SVector<f64, NJ> = rhs.fixed_rows::<NJ>(6).into_owned();
-                let th = mjj.cholesky()?.solve(&rj);
+                let th = cholesky_solve::<NJ, NV>(&e.m, &rhs, 6)?;
                 let mut a = SVector::<f64, NV>::zeros();
                 a.fixed_rows_mut::<NJ>(6).copy_from(&th);
                 Some(a)
