@@ -173,6 +173,10 @@ pub struct Report {
     pub sample_rate_hz: f64,
     /// Scores per estimator name.
     pub estimators: BTreeMap<String, Scores>,
+    /// Lower bounds on what some inputs allow, scored like the estimators: `paper_features`
+    /// is the binned conditional mean of each target given the paper's features, fitted on
+    /// the held-out samples themselves ([`binned_mean`]).
+    pub floors: BTreeMap<String, Scores>,
     /// The paper's numbers.
     pub paper: Paper,
     /// Stage timings (s).
@@ -250,6 +254,21 @@ impl Report {
                 );
             }
         }
+        for (name, sc) in &self.floors {
+            let pct =
+                |x: Option<f64>| x.map_or("n/a".to_string(), |v| format!("{:.1}%", 100.0 * v));
+            let _ = writeln!(
+                s,
+                "\nfloor '{name}' (best function of these inputs, binned conditional mean on the \
+                 held-out samples): NRMSE vs truth {} / {} / {}, vs measured {} / {} / {} (Fx / Fy / Fz)",
+                pct(sc.nrmse_vs_truth[0]),
+                pct(sc.nrmse_vs_truth[1]),
+                pct(sc.nrmse_vs_truth[2]),
+                pct(sc.nrmse_vs_measured[0]),
+                pct(sc.nrmse_vs_measured[1]),
+                pct(sc.nrmse_vs_measured[2]),
+            );
+        }
         let _ = writeln!(
             s,
             "\nn/a: the reference is essentially zero on that axis (RMS < {:.0}% of the largest \
@@ -258,6 +277,52 @@ impl Report {
         );
         s
     }
+}
+
+/// The best prediction of `reference` from a vector `key` per sample, within one data set: the
+/// mean of the reference over the samples whose key falls in the same cell of a grid of
+/// `bins` equal-width bins per key component (spanning the keys' range).
+///
+/// Fitted on the very samples it predicts, this is an optimistic estimate of the smallest
+/// error any function of the key can reach on them (up to the bin width): an estimator using
+/// only these inputs that does worse is limited by its inputs, not by its training.
+pub fn binned_mean(keys: &[Vec<f64>], reference: &[[f64; 3]], bins: usize) -> Vec<[f64; 3]> {
+    let bins = bins.max(1);
+    let dim = keys.first().map_or(0, Vec::len);
+    let mut lo = vec![f64::INFINITY; dim];
+    let mut hi = vec![f64::NEG_INFINITY; dim];
+    for k in keys {
+        for d in 0..dim {
+            lo[d] = lo[d].min(k[d]);
+            hi[d] = hi[d].max(k[d]);
+        }
+    }
+    let cell = |k: &[f64]| -> Vec<usize> {
+        (0..dim)
+            .map(|d| {
+                let span = hi[d] - lo[d];
+                if span > 0.0 {
+                    (((k[d] - lo[d]) / span * bins as f64) as usize).min(bins - 1)
+                } else {
+                    0
+                }
+            })
+            .collect()
+    };
+    let mut sums: BTreeMap<Vec<usize>, ([f64; 3], usize)> = BTreeMap::new();
+    for (k, r) in keys.iter().zip(reference) {
+        let e = sums.entry(cell(k)).or_insert(([0.0; 3], 0));
+        for a in 0..3 {
+            e.0[a] += r[a];
+        }
+        e.1 += 1;
+    }
+    keys.iter()
+        .map(|k| {
+            let (s, n) = sums[&cell(k)];
+            s.map(|x| x / n as f64)
+        })
+        .collect()
 }
 
 #[derive(Clone, Copy)]
@@ -333,6 +398,31 @@ mod tests {
     }
 
     #[test]
+    fn binned_mean_is_the_conditional_mean() {
+        // Two branches with the same key (like the plunge angle on the down- and upstroke):
+        // the best prediction is their mean, and it cannot separate them.
+        let keys: Vec<Vec<f64>> = (0..100).map(|i| vec![(i % 50) as f64]).collect();
+        let reference: Vec<[f64; 3]> = (0..100)
+            .map(|i| {
+                if i < 50 {
+                    [1.0, 0.0, 3.0]
+                } else {
+                    [-1.0, 0.0, 5.0]
+                }
+            })
+            .collect();
+        for p in binned_mean(&keys, &reference, 50) {
+            assert_eq!(p, [0.0, 0.0, 4.0]);
+        }
+        // A key that tells the branches apart predicts exactly.
+        let keys2: Vec<Vec<f64>> = (0..100)
+            .map(|i| vec![(i % 50) as f64, (i / 50) as f64])
+            .collect();
+        assert_eq!(binned_mean(&keys2, &reference, 50), reference);
+        assert!(binned_mean(&[], &[], 10).is_empty());
+    }
+
+    #[test]
     fn table_lists_every_estimator_and_the_paper() {
         let acc = {
             let mut a = ErrorAccumulator::default();
@@ -353,6 +443,7 @@ mod tests {
             },
             sample_rate_hz: 7000.0,
             estimators,
+            floors: BTreeMap::new(),
             paper: Paper::default(),
             timings_s: Timings::default(),
             figures: vec![],

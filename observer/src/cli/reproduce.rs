@@ -49,6 +49,9 @@ pub struct Args {
     pub warmup: f64,
 }
 
+/// Bins per plunge angle of the paper-feature floor (≈ 0.03 rad wide over the stroke).
+const FLOOR_BINS: usize = 64;
+
 /// Everything the study keeps of one condition after reading its log.
 struct Condition {
     entry: ManifestEntry,
@@ -194,6 +197,38 @@ pub fn run(args: Args) -> CliResult {
         }
         predictions.insert((c.entry.id, "regression_phase"), phase);
     }
+    // Floor of the paper's features: within each held-out condition the plunge angles are the
+    // only varying inputs; their binned conditional mean is the best any function of them does.
+    let (mut floor_truth, mut floor_measured) =
+        (ErrorAccumulator::default(), ErrorAccumulator::default());
+    for c in conditions.iter().filter(|c| test_ids.contains(&c.entry.id)) {
+        let first = first_after(&c.t, args.warmup);
+        let width = c.paper.set.len();
+        let keys: Vec<Vec<f64>> = c
+            .paper
+            .data
+            .chunks_exact(width)
+            .skip(first)
+            .map(|r| r[..2].to_vec())
+            .collect();
+        for (reference, acc) in [
+            (&c.truth, &mut floor_truth),
+            (&c.measured, &mut floor_measured),
+        ] {
+            let refs = &reference[first..];
+            for (p, r) in crate::report::binned_mean(&keys, refs, FLOOR_BINS)
+                .iter()
+                .zip(refs)
+            {
+                acc.add(p, r);
+            }
+        }
+    }
+    let mut floors = BTreeMap::new();
+    floors.insert(
+        "paper_features".to_string(),
+        Scores::new(&floor_truth, &floor_measured),
+    );
     let estimators: BTreeMap<String, Scores> = acc
         .iter()
         .map(|(k, (t, m))| (k.to_string(), Scores::new(t, m)))
@@ -264,6 +299,7 @@ pub fn run(args: Args) -> CliResult {
         },
         sample_rate_hz: manifest.sample_rate_hz,
         estimators,
+        floors,
         paper: Paper::default(),
         timings_s: timings,
         figures,
