@@ -312,8 +312,8 @@ pub fn binned_mean(keys: &[Vec<f64>], reference: &[[f64; 3]], bins: usize) -> Ve
     let mut sums: BTreeMap<Vec<usize>, ([f64; 3], usize)> = BTreeMap::new();
     for (k, r) in keys.iter().zip(reference) {
         let e = sums.entry(cell(k)).or_insert(([0.0; 3], 0));
-        for a in 0..3 {
-            e.0[a] += r[a];
+        for (sum, x) in e.0.iter_mut().zip(r) {
+            *sum += x;
         }
         e.1 += 1;
     }
