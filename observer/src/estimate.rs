@@ -572,14 +572,13 @@ mod tests {
             xi[0] = r;
         }
         let causal: Vec<f64> = x.iter().map(|v| v[0]).collect();
-        let causal_err = |i: usize| causal[i] - (w * i as f64 * h).sin();
         smooth_backward(&mut x, k * h);
         let gain = k * k / (k * k + w * w);
         let (mut worst, mut worst_causal) = (0.0f64, 0.0f64);
-        for i in 2000..n - 2000 {
-            let expected = gain * (w * i as f64 * h).sin();
-            worst = worst.max((x[i][0] - expected).abs());
-            worst_causal = worst_causal.max(causal_err(i).abs());
+        for (i, (smoothed, c)) in x.iter().zip(&causal).enumerate().take(n - 2000).skip(2000) {
+            let s = (w * i as f64 * h).sin();
+            worst = worst.max((smoothed[0] - gain * s).abs());
+            worst_causal = worst_causal.max((c - s).abs());
         }
         assert!(worst < 2e-4, "zero-phase error {worst}");
         // The causal filter's lag alone is ≈ ω/K = 20 % of the amplitude here.
