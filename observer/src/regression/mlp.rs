@@ -8,6 +8,8 @@
 //! the element-wise SiLU and `exp`, not by the matrix products, so f32 would buy little here.
 
 use nalgebra::{Dyn, MatrixView, MatrixViewMut};
+pub use pulp::Arch;
+use pulp::{Simd, WithSimd};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -354,6 +356,7 @@ pub fn forward<'w>(mlp: &Mlp, x: &[f64], ws: &'w mut Workspace) -> &'w [f64] {
     assert!(rows <= ws.capacity && rows * n0 == x.len());
     ws.rows = rows;
     let last = mlp.n_layers() - 1;
+    let arch = Arch::new();
     for l in 0..=last {
         let (nin, nout) = (mlp.sizes[l], mlp.sizes[l + 1]);
         let (w, b) = mlp.layer(l);
@@ -379,12 +382,11 @@ pub fn forward<'w>(mlp: &Mlp, x: &[f64], ws: &'w mut Workspace) -> &'w [f64] {
             (nout, 1),
         );
         if l < last {
-            let s = &mut ws.s[l][..rows * nout];
-            let a = &mut ws.a[l][..rows * nout];
-            for ((zi, si), ai) in z.iter().zip(s.iter_mut()).zip(a.iter_mut()) {
-                *si = sigmoid(*zi);
-                *ai = zi * *si;
-            }
+            arch.dispatch(Silu {
+                z,
+                s: &mut ws.s[l][..rows * nout],
+                a: &mut ws.a[l][..rows * nout],
+            });
         }
     }
     ws.output(mlp)
@@ -399,6 +401,7 @@ pub fn backward(mlp: &Mlp, x: &[f64], y: &[f64], ws: &mut Workspace, grad: &mut 
     let nout = mlp.n_outputs();
     assert!(y.len() == rows * nout && grad.len() == mlp.params.len());
     let scale = 1.0 / (rows * nout) as f64;
+    let arch = Arch::new();
     let mut loss = 0.0;
     {
         let out = &ws.z[last][..rows * nout];
@@ -456,11 +459,11 @@ pub fn backward(mlp: &Mlp, x: &[f64], y: &[f64], ws: &mut Workspace, grad: &mut 
                 dp,
                 (nin, 1),
             );
-            let z = &ws.z[l - 1][..rows * nin];
-            let s = &ws.s[l - 1][..rows * nin];
-            for ((di, zi), si) in dp.iter_mut().zip(z).zip(s) {
-                *di *= si * (1.0 + zi * (1.0 - si));
-            }
+            arch.dispatch(SiluBackward {
+                delta: dp,
+                z: &ws.z[l - 1][..rows * nin],
+                s: &ws.s[l - 1][..rows * nin],
+            });
         }
     }
     loss * scale
@@ -474,4 +477,132 @@ pub fn mse(mlp: &Mlp, x: &[f64], y: &[f64], ws: &mut Workspace) -> f64 {
         .map(|(o, t)| (o - t) * (o - t))
         .sum::<f64>()
         / y.len() as f64
+}
+
+// The element-wise loops and the single-sample pass run through `pulp`'s dispatch: the same
+// plain Rust code is compiled once per instruction set (SSE2, AVX2+FMA, AVX-512) and the best
+// one the CPU has is picked at run time, so the loops vectorize at full width without
+// `unsafe` here. Element-wise results are bit-identical on every path: the code has no
+// `mul_add`, and Rust never fuses `a * b + c` on its own.
+
+/// `s = σ(z)`, `a = z · s` (the SiLU forward of a batch).
+struct Silu<'a> {
+    z: &'a [f64],
+    s: &'a mut [f64],
+    a: &'a mut [f64],
+}
+
+impl WithSimd for Silu<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        for ((zi, si), ai) in self.z.iter().zip(self.s.iter_mut()).zip(self.a.iter_mut()) {
+            *si = sigmoid(*zi);
+            *ai = zi * *si;
+        }
+    }
+}
+
+/// `δ ⊙= silu'(z)`, with `silu'(z) = σ(z) (1 + z (1 − σ(z)))`.
+struct SiluBackward<'a> {
+    delta: &'a mut [f64],
+    z: &'a [f64],
+    s: &'a [f64],
+}
+
+impl WithSimd for SiluBackward<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        for ((di, zi), si) in self.delta.iter_mut().zip(self.z).zip(self.s) {
+            *di *= si * (1.0 + zi * (1.0 - si));
+        }
+    }
+}
+
+/// Independent accumulators of the single-sample kernel: 8 vectors hide the FMA latency
+/// (4 cycles, 2 per cycle) and fit the 16 registers of AVX2 with room for the broadcast.
+const ACC: usize = 8;
+
+/// One layer for one sample: `z = b + x · W` (`W` row-major `x.len() × b.len()`), then SiLU if
+/// `act` (the same [`sigmoid`] as the batched pass, so the activations agree bit for bit).
+///
+/// Blocks of `ACC` vectors of outputs are accumulated in registers over all inputs (one load
+/// of W per multiply-add, no load/store of z in the loop); the W rows are read as contiguous
+/// segments. Outputs left over (the 3 of the last layer) are dot products with four partial
+/// sums each.
+#[inline(always)]
+fn layer_one<S: Simd>(simd: S, x: &[f64], w: &[f64], b: &[f64], z: &mut [f64], act: bool) {
+    let nout = b.len();
+    let lanes = core::mem::size_of::<S::f64s>() / core::mem::size_of::<f64>();
+    let block = ACC * lanes;
+    let mut j0 = 0;
+    while j0 + block <= nout {
+        let (bv, _) = S::as_simd_f64s(&b[j0..j0 + block]);
+        let mut acc: [S::f64s; ACC] = core::array::from_fn(|k| bv[k]);
+        for (&xi, row) in x.iter().zip(w.chunks_exact(nout)) {
+            let xv = simd.splat_f64s(xi);
+            let (wv, _) = S::as_simd_f64s(&row[j0..j0 + block]);
+            for (a, wk) in acc.iter_mut().zip(wv) {
+                *a = simd.mul_add_e_f64s(xv, *wk, *a);
+            }
+        }
+        let (zv, _) = S::as_mut_simd_f64s(&mut z[j0..j0 + block]);
+        zv.copy_from_slice(&acc);
+        j0 += block;
+    }
+    for j in j0..nout {
+        let mut part = [0.0; 4];
+        let rows = x.len() / 4 * 4;
+        for (i4, x4) in x[..rows].chunks_exact(4).enumerate() {
+            for (k, (p, xi)) in part.iter_mut().zip(x4).enumerate() {
+                *p += xi * w[(4 * i4 + k) * nout + j];
+            }
+        }
+        let mut s = b[j] + ((part[0] + part[1]) + (part[2] + part[3]));
+        for (i, xi) in x.iter().enumerate().skip(rows) {
+            s += xi * w[i * nout + j];
+        }
+        z[j] = s;
+    }
+    if act {
+        for zj in z.iter_mut() {
+            *zj *= sigmoid(*zj);
+        }
+    }
+}
+
+/// The single-sample forward pass (see [`forward_one`]).
+struct ForwardOne<'m, 'b> {
+    mlp: &'m Mlp,
+    a: &'b mut [f64],
+    b: &'b mut [f64],
+}
+
+impl<'b> WithSimd for ForwardOne<'_, 'b> {
+    type Output = &'b [f64];
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> &'b [f64] {
+        let ForwardOne { mlp, a, b } = self;
+        let last = mlp.n_layers() - 1;
+        let (mut cur, mut next) = (a, b);
+        for l in 0..=last {
+            let (nin, nout) = (mlp.sizes[l], mlp.sizes[l + 1]);
+            let (w, bias) = mlp.layer(l);
+            layer_one(simd, &cur[..nin], w, bias, &mut next[..nout], l < last);
+            std::mem::swap(&mut cur, &mut next);
+        }
+        &cur[..mlp.n_outputs()]
+    }
+}
+
+/// Forward pass of one sample without allocating: `a[..n_inputs]` holds the (normalized)
+/// input; `a` and `b` are scratch buffers of at least the widest layer. Returns the output,
+/// which lives in `a` or `b`. `arch` is the SIMD level to use ([`Arch::new`] detects the best).
+///
+/// Panics if a buffer is shorter than the widest layer (a programming error).
+pub fn forward_one<'b>(mlp: &Mlp, arch: Arch, a: &'b mut [f64], b: &'b mut [f64]) -> &'b [f64] {
+    let widest = mlp.sizes.iter().copied().max().unwrap_or(0);
+    assert!(a.len() >= widest && b.len() >= widest);
+    arch.dispatch(ForwardOne { mlp, a, b })
 }

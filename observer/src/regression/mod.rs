@@ -194,11 +194,12 @@ pub struct TrainInfo {
     pub seconds: f64,
 }
 
-/// Fixed buffers of single-sample inference, sized once.
+/// Fixed buffers of single-sample inference, sized once, and the SIMD level detected then.
 #[derive(Clone, Debug)]
 struct Scratch {
     a: Vec<f64>,
     b: Vec<f64>,
+    arch: mlp::Arch,
 }
 
 impl Scratch {
@@ -207,6 +208,7 @@ impl Scratch {
         Scratch {
             a: vec![0.0; w],
             b: vec![0.0; w],
+            arch: mlp::Arch::new(),
         }
     }
 }
@@ -286,47 +288,13 @@ impl Trained {
     pub fn predict(&mut self, features: &[f64], out: &mut [f64; 3]) {
         let n0 = self.mlp.n_inputs();
         assert_eq!(features.len(), n0, "predict: wrong number of features");
-        let Scratch { a, b } = &mut self.scratch;
+        let Scratch { a, b, arch } = &mut self.scratch;
         for (i, x) in features.iter().enumerate() {
             a[i] = (x - self.input_norm.mean[i]) / self.input_norm.std[i];
         }
-        let last = self.mlp.n_layers() - 1;
-        let (mut cur, mut next) = (a, b);
-        for l in 0..=last {
-            let (nin, nout) = (self.mlp.sizes()[l], self.mlp.sizes()[l + 1]);
-            let (w, bias) = self.mlp.layer(l);
-            let z = &mut next[..nout];
-            z.copy_from_slice(bias);
-            // z += Σ_i x_i · W[i, :], four rows of W per pass over z (fewer loads and stores
-            // of z), contiguous and vectorizable; then the remaining rows one at a time.
-            let x = &cur[..nin];
-            let blocks = nin / 4;
-            for (x4, w4) in x.chunks_exact(4).zip(w.chunks_exact(4 * nout)) {
-                let (w0, rest) = w4.split_at(nout);
-                let (w1, rest) = rest.split_at(nout);
-                let (w2, w3) = rest.split_at(nout);
-                let (x0, x1, x2, x3) = (x4[0], x4[1], x4[2], x4[3]);
-                for ((((zj, a), b), c), d) in z.iter_mut().zip(w0).zip(w1).zip(w2).zip(w3) {
-                    *zj += x0 * a + x1 * b + x2 * c + x3 * d;
-                }
-            }
-            for (xi, wrow) in x[4 * blocks..]
-                .iter()
-                .zip(w[4 * blocks * nout..].chunks_exact(nout))
-            {
-                for (zj, wij) in z.iter_mut().zip(wrow) {
-                    *zj += xi * wij;
-                }
-            }
-            if l < last {
-                for zj in z.iter_mut() {
-                    *zj *= mlp::sigmoid(*zj);
-                }
-            }
-            std::mem::swap(&mut cur, &mut next);
-        }
+        let y = mlp::forward_one(&self.mlp, *arch, a, b);
         for (k, o) in out.iter_mut().enumerate() {
-            *o = cur[k] * self.output_norm.std[k] + self.output_norm.mean[k];
+            *o = y[k] * self.output_norm.std[k] + self.output_norm.mean[k];
         }
     }
 
