@@ -292,6 +292,66 @@ fn aerobat_typed(model: &Model, opts: &Options) -> Result<Vec<Timing>, String> {
     Ok(out)
 }
 
+/// Rows per call of the batched MLP benchmark.
+const MLP_BATCH_ROWS: usize = 4096;
+
+/// MLP inference of the default preset (`paper-results`, 3×128 SiLU, `paper` features; seeded
+/// random weights, the cost does not depend on their values): `mlp_predict` is one sample
+/// through the allocation-free path, `mlp_predict_batch_per_sample` the cost per sample of
+/// [`crate::regression::Trained::predict_batch`] on 4096 rows.
+fn mlp_timings(opts: &Options) -> Result<Vec<Timing>, String> {
+    use crate::regression::{Features, Mlp, Normalization, TrainConfig, TrainInfo, Trained};
+    let cfg = TrainConfig::default();
+    let set = cfg.features;
+    let mlp = Mlp::new(&cfg.sizes(), &mut ChaCha8Rng::seed_from_u64(opts.seed));
+    let norm = |n: usize| Normalization {
+        mean: vec![0.1; n],
+        std: vec![0.7; n],
+    };
+    let info = TrainInfo {
+        config: cfg,
+        samples: 0,
+        train_conditions: vec![],
+        test_conditions: vec![],
+        loss_history: vec![],
+        seconds: 0.0,
+    };
+    let mut model =
+        Trained::from_parts(set, mlp, norm(set.len()), norm(3), info).map_err(|e| e.to_string())?;
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let rows: Vec<Vec<f64>> = (0..opts.pool.max(1))
+        .map(|_| {
+            (0..set.len())
+                .map(|_| rng.random_range(-2.0..2.0))
+                .collect()
+        })
+        .collect();
+    let mut out = [0.0; 3];
+    let single = measure("mlp_predict", opts, |i| {
+        model.predict(black_box(&rows[i % rows.len()]), &mut out);
+        black_box(&out);
+    });
+    let feats = Features {
+        set,
+        data: (0..MLP_BATCH_ROWS * set.len())
+            .map(|_| rng.random_range(-2.0..2.0))
+            .collect(),
+    };
+    let mut failed = None;
+    let mut batch = measure("mlp_predict_batch_per_sample", opts, |_| {
+        match model.predict_batch(black_box(&feats)) {
+            Ok(y) => drop(black_box(y)),
+            Err(e) => failed = Some(e.to_string()),
+        }
+    });
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    batch.median_ns /= MLP_BATCH_ROWS as f64;
+    batch.min_ns /= MLP_BATCH_ROWS as f64;
+    Ok(vec![single, batch])
+}
+
 /// Times any built-in model through the registry's slice interface.
 fn slice_timings(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Vec<Timing> {
     let pool: Vec<(Vec<f64>, Vec<f64>)> = random_states(model, opts.pool, opts.seed)
@@ -367,6 +427,9 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
     } else {
         slice_timings(entry, model, opts)
     };
+    if typed {
+        results.extend(mlp_timings(opts)?);
+    }
     let reference = reference_timings(model, opts);
     let find = |name: &str| {
         reference
@@ -415,6 +478,22 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
                 target: "<= ~250 ns".into(),
                 met: mo.median_ns <= 250.0,
             });
+        }
+        for (name, what) in [
+            ("mlp_predict", "MLP 3x128 inference, one sample (ns)"),
+            (
+                "mlp_predict_batch_per_sample",
+                "MLP 3x128 inference, batched, per sample (ns)",
+            ),
+        ] {
+            if let Some(t) = get(name) {
+                targets.push(Target {
+                    what: what.into(),
+                    measured: t.median_ns,
+                    target: "<= 2000 ns".into(),
+                    met: t.median_ns <= 2000.0,
+                });
+            }
         }
         if let Some(st) = get("observer_step") {
             targets.push(Target {
