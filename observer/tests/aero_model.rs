@@ -175,3 +175,87 @@ fn still_air_and_no_motion_give_no_force() {
     assert!(tau.iter().all(|&x| x == 0.0));
     assert_eq!(w.force, Vector3::zeros());
 }
+
+/// Over a whole simulated condition, the simulator's aerodynamic wrench (per-plate evaluation in
+/// the body frame, coefficients from the table) equals a direct blade-element sum written from
+/// the model's definition: the reference kinematics, world-frame strip geometry, α from asin and
+/// Dickinson's formulas themselves.
+#[test]
+fn simulated_aero_matches_direct_blade_elements_over_a_condition() {
+    use generated::aerobat::Model as A;
+    use observer::sim::{Condition, RigKind, SimOptions, Simulator, SineGait};
+    let model = sim_support::model();
+    let aero = Aero::from_model(&model).unwrap();
+    let reference = Reference::new(&model);
+    let mut d = Data::new(&reference);
+    let mut sim = Simulator::<A, 8, 14>::new(&model).unwrap();
+    for (rig, cond) in [
+        (
+            RigKind::Tethered,
+            Condition {
+                freq_hz: 4.0,
+                wind_mps: 2.0,
+                pitch_deg: -20.0,
+            },
+        ),
+        (
+            RigKind::Free,
+            Condition {
+                freq_hz: 2.5,
+                wind_mps: 0.5,
+                pitch_deg: 0.0,
+            },
+        ),
+    ] {
+        let gait = SineGait::from_model(&model, cond.freq_hz).unwrap();
+        let opts = SimOptions {
+            rig,
+            seconds: 0.5,
+            ..Default::default()
+        };
+        let wind = Vector3::new(-cond.wind_mps, 0.0, 0.0);
+        let (mut err2, mut ref2, mut terr2, mut tref2) = (0.0, 0.0, 0.0, 0.0);
+        let mut samples = 0usize;
+        sim.run(&cond, &opts, &gait, |s| {
+            let st = State {
+                rotation: s.state.q.rotation,
+                position: s.state.q.position,
+                joints: DVector::from_column_slice(s.state.q.joints.as_slice()),
+            };
+            let v = DVector::from_column_slice(s.state.v.as_slice());
+            reference.forward_kinematics(&mut d, &st, &v);
+            let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
+            for strip in &aero.strips {
+                let r = reference.body_rotation(&d, strip.body);
+                let (span, n) = (r.column(1).into_owned(), r.column(2).into_owned());
+                let u = wind - reference.point_velocity_world(&d, strip.body, &strip.point);
+                let u_perp = u - span * u.dot(&span);
+                let speed = u_perp.norm();
+                let u_hat = u_perp / speed;
+                let alpha = u_hat.dot(&n).abs().min(1.0).asin().to_degrees();
+                let n_s = if u_hat.dot(&n) < 0.0 { -n } else { n };
+                let lift_dir = (n_s - u_hat * n_s.dot(&u_hat)).normalize();
+                let q = 0.5 * aero.rho * speed * speed * strip.area;
+                let f = u_hat * (q * drag_coefficient(alpha))
+                    + lift_dir * (q * lift_coefficient(alpha));
+                let x = reference.point_position_world(&d, strip.body, &strip.point);
+                force += f;
+                moment += (x - s.state.q.position).cross(&f);
+            }
+            let torque = s.state.q.rotation.transpose() * moment;
+            err2 += (s.aero.force - force).norm_squared();
+            ref2 += force.norm_squared();
+            terr2 += (s.aero.torque - torque).norm_squared();
+            tref2 += torque.norm_squared();
+            samples += 1;
+        })
+        .unwrap();
+        let (rel_f, rel_t) = ((err2 / ref2).sqrt(), (terr2 / tref2).sqrt());
+        println!(
+            "{rig:?} {cond:?}: relative RMS difference force {rel_f:e}, torque {rel_t:e} \
+             (RMS force {:.4} N)",
+            (ref2 / samples as f64).sqrt()
+        );
+        assert!(ref2 > 0.0 && rel_f < 1e-9 && rel_t < 1e-9);
+    }
+}
