@@ -1,5 +1,5 @@
-//! Simulator benchmarks: one second of a rig condition at 7 kHz (issue 4's target is a 10 s
-//! condition in ≤ 1 s, i.e. ≤ 0.1 s here), and the two stages that dominate a step.
+//! Simulator benchmarks: one second of a rig condition at 7 kHz, one whole 10 s tethered
+//! condition (issue 4's target: ≤ 1 s on one core), and the two stages that dominate a step.
 //!
 //! Run: `cargo bench -p observer --bench sim`.
 
@@ -36,6 +36,25 @@ fn simulate(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+    // The target itself: one whole 10 s tethered condition (about 5 s per sample set here).
+    let mut g = c.benchmark_group("simulate_10s_7khz");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(10));
+    let opts = SimOptions {
+        seconds: 10.0,
+        rig: RigKind::Tethered,
+        ..Default::default()
+    };
+    let mut sim = Simulator::<A, 8, 14>::new(&model).expect("simulator");
+    g.bench_function("tethered", |b| {
+        b.iter(|| {
+            let mut samples = 0usize;
+            sim.run(&cond, &opts, &gait, |_| samples += 1)
+                .expect("the run succeeds");
+            black_box(samples)
+        })
+    });
     g.finish();
 }
 

@@ -289,16 +289,61 @@ fn aerobat_typed(model: &Model, opts: &Options) -> Result<Vec<Timing>, String> {
         let (q, v) = black_box(&pool[i % n]);
         let _ = black_box(obs.step(q, v, black_box(&tau)).map(|r| r[0]));
     }));
+    out.push(simulate_timing(model)?);
     Ok(out)
 }
 
+/// Runs of [`simulate_timing`] (the median is reported).
+const SIMULATE_RUNS: usize = 3;
+
+/// `simulate_10s_tethered`: one whole 10 s tethered condition at 7 kHz (f = 3 Hz, 1 m/s,
+/// −10°, aerodynamics on), timed end to end; median (and fastest) of [`SIMULATE_RUNS`] runs,
+/// in ns per run.
+fn simulate_timing(model: &Model) -> Result<Timing, String> {
+    use crate::sim::{Condition, SimOptions, Simulator, SineGait};
+    let cond = Condition {
+        freq_hz: 3.0,
+        wind_mps: 1.0,
+        pitch_deg: -10.0,
+    };
+    let opts = SimOptions {
+        seconds: 10.0,
+        ..SimOptions::default()
+    };
+    let gait = SineGait::from_model(model, cond.freq_hz)?;
+    let mut sim =
+        Simulator::<generated::aerobat::Model, 8, 14>::new(model).map_err(|e| e.to_string())?;
+    let mut runs = Vec::with_capacity(SIMULATE_RUNS);
+    for _ in 0..SIMULATE_RUNS {
+        let t = Instant::now();
+        let mut samples = 0usize;
+        sim.run(black_box(&cond), &opts, &gait, |s| {
+            samples += 1;
+            black_box(s.load_cell[0]);
+        })
+        .map_err(|e| e.to_string())?;
+        black_box(samples);
+        runs.push(t.elapsed().as_secs_f64() * 1e9);
+    }
+    runs.sort_by(f64::total_cmp);
+    Ok(Timing {
+        name: "simulate_10s_tethered".into(),
+        median_ns: runs[runs.len() / 2],
+        min_ns: runs[0],
+        calls_per_batch: 1,
+        reference: None,
+        speedup_vs_reference: None,
+    })
+}
+
 /// Rows per call of the batched MLP benchmark.
-const MLP_BATCH_ROWS: usize = 4096;
+const MLP_BATCH_ROWS: usize = 256;
 
 /// MLP inference of the default preset (`paper-results`, 3×128 SiLU, `paper` features; seeded
 /// random weights, the cost does not depend on their values): `mlp_predict` is one sample
 /// through the allocation-free path, `mlp_predict_batch_per_sample` the cost per sample of
-/// [`crate::regression::Trained::predict_batch`] on 4096 rows.
+/// [`crate::regression::Trained::predict_batch`] on 256 rows (short enough
+/// for a batch to run inside one time slice, see the module docs).
 fn mlp_timings(opts: &Options) -> Result<Vec<Timing>, String> {
     use crate::regression::{Features, Mlp, Normalization, TrainConfig, TrainInfo, Trained};
     let cfg = TrainConfig::default();
@@ -494,6 +539,14 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
                     met: t.median_ns <= 2000.0,
                 });
             }
+        }
+        if let Some(sim) = get("simulate_10s_tethered") {
+            targets.push(Target {
+                what: "simulate one 10 s tethered condition at 7 kHz (s)".into(),
+                measured: sim.median_ns * 1e-9,
+                target: "<= 1 s".into(),
+                met: sim.median_ns <= 1e9,
+            });
         }
         if let Some(st) = get("observer_step") {
             targets.push(Target {
