@@ -31,7 +31,14 @@ fn gemm(
     // fallback for smaller ones mis-sizes strided views (it indexes past the vector with the
     // raw storage length, nalgebra 0.35 `axcpy_uninit`), so small products use this loop.
     if m <= 5 || n <= 5 || k <= 5 {
-        small_gemm(m, k, n, a, (rsa, csa), b, (rsb, csb), beta, c, (rsc, csc));
+        // Through the SIMD dispatch so that its loops vectorize at full width.
+        Arch::new().dispatch(SmallGemm {
+            dims: (m, k, n),
+            a: (a, (rsa, csa)),
+            b: (b, (rsb, csb)),
+            beta,
+            c: (c, (rsc, csc)),
+        });
         return;
     }
     let av = MatrixView::<f64, Dyn, Dyn, Dyn, Dyn>::from_slice_with_strides_generic(
@@ -59,9 +66,34 @@ fn gemm(
     cv.gemm(1.0, &av, &bv, beta);
 }
 
+/// The arguments of [`small_gemm`], for [`Arch::dispatch`].
+struct SmallGemm<'a> {
+    dims: (usize, usize, usize),
+    a: (&'a [f64], (usize, usize)),
+    b: (&'a [f64], (usize, usize)),
+    beta: f64,
+    c: (&'a mut [f64], (usize, usize)),
+}
+
+impl WithSimd for SmallGemm<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let SmallGemm {
+            dims: (m, k, n),
+            a,
+            b,
+            beta,
+            c,
+        } = self;
+        small_gemm(m, k, n, a.0, a.1, b.0, b.1, beta, c.0, c.1);
+    }
+}
+
 /// `c = a · b + beta · c` for products with a dimension ≤ 5 (the input and output layers).
 /// The loop order keeps the innermost access contiguous for the layouts the MLP uses.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn small_gemm(
     m: usize,
     k: usize,

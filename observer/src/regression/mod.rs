@@ -308,7 +308,8 @@ impl Trained {
         }
         const CHUNK: usize = 1024;
         let n0 = self.features.len();
-        let mut ws = Workspace::new(&self.mlp, CHUNK);
+        // Buffers for the rows there are, not a whole chunk (zeroing them is not free).
+        let mut ws = Workspace::new(&self.mlp, CHUNK.min(features.rows()).max(1));
         let mut out = Vec::with_capacity(features.rows());
         let mut buf = Vec::with_capacity(CHUNK * n0);
         for chunk in features.data.chunks(CHUNK * n0) {
