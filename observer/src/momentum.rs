@@ -111,16 +111,8 @@ pub struct MomentumObserver<D: Dynamics<NV>, const NV: usize> {
     _model: PhantomData<D>,
 }
 
-fn check<const N: usize>(
-    x: &SVector<f64, N>,
-    what: &'static str,
-    sample: u64,
-) -> Result<(), ObserverError> {
-    if x.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(ObserverError::NonFinite { what, sample })
-    }
+fn is_finite<const N: usize>(x: &SVector<f64, N>) -> bool {
+    x.iter().all(|v| v.is_finite())
 }
 
 impl<D: Dynamics<NV>, const NV: usize> MomentumObserver<D, NV>
@@ -211,31 +203,57 @@ where
         tau_held: &SVector<f64, NV>,
     ) -> Result<&SVector<f64, NV>, ObserverError> {
         let n = self.samples;
-        if !q.is_finite() {
-            return Err(ObserverError::NonFinite {
-                what: "q",
-                sample: n,
-            });
-        }
-        check(v, "v", n)?;
-        check(tau_known, "tau_known", n)?;
-        check(tau_held, "tau_held", n)?;
+        // Fast path: NaN and ±∞ propagate through M(q)v, Cᵀv − G and the update into p, the
+        // drift or r (x − x is 0 for finite x and NaN otherwise, so one sum checks a vector
+        // without branches). Only the base position enters none of them; it is checked
+        // with q. The slow path runs only on a rejected sample, to name the input.
         let (p, obs) = D::momentum_observer_vector(q, v);
-        check(&p, "momentum M(q)v", n)?;
         let drift = obs + tau_known;
-        check(&drift, "drift Cᵀv − G", n)?;
-        if n == 0 {
-            self.r = SVector::zeros();
+        let r = if n == 0 {
+            SVector::zeros()
         } else {
             let half_h = 0.5 * self.h;
             let dz = p - self.p_prev - (drift + self.drift_prev) * half_h - tau_held * self.h;
-            let r = self.a.component_mul(&self.r) + self.b.component_mul(&dz);
-            check(&r, "residual", n)?;
-            self.r = r;
+            self.a.component_mul(&self.r) + self.b.component_mul(&dz)
+        };
+        let poison = ((p - p) + (drift - drift) + (r - r) + (tau_held - tau_held)).sum();
+        if !(poison == 0.0 && q.is_finite()) {
+            return Err(self.name_non_finite(q, v, tau_known, tau_held, &p, &drift));
         }
+        self.r = r;
         self.p_prev = p;
         self.drift_prev = drift;
         self.samples = n + 1;
         Ok(&self.r)
+    }
+
+    /// The error of a rejected sample: the first non-finite input, else the derived quantity.
+    #[cold]
+    fn name_non_finite(
+        &self,
+        q: &D::Config,
+        v: &SVector<f64, NV>,
+        tau_known: &SVector<f64, NV>,
+        tau_held: &SVector<f64, NV>,
+        p: &SVector<f64, NV>,
+        drift: &SVector<f64, NV>,
+    ) -> ObserverError {
+        let sample = self.samples;
+        let what = if !q.is_finite() {
+            "q"
+        } else if !is_finite(v) {
+            "v"
+        } else if !is_finite(tau_known) {
+            "tau_known"
+        } else if !is_finite(tau_held) {
+            "tau_held"
+        } else if !is_finite(p) {
+            "momentum M(q)v"
+        } else if !is_finite(drift) {
+            "drift Cᵀv − G"
+        } else {
+            "residual"
+        };
+        ObserverError::NonFinite { what, sample }
     }
 }

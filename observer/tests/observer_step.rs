@@ -124,3 +124,52 @@ fn bad_parameters_are_rejected() {
     assert!(MomentumObserver::<A, 14>::uniform(100.0, 0.0).is_err());
     assert!(MomentumObserver::<A, 14>::uniform(100.0, f64::INFINITY).is_err());
 }
+
+/// The step checks finiteness on its outputs (p, drift, r) and relies on propagation for the
+/// inputs: every single non-finite entry of every input must still be rejected, named, and
+/// leave the state as it was.
+#[test]
+fn every_non_finite_input_entry_is_rejected() {
+    let q = generated::FloatingConfig::<8> {
+        rotation: nalgebra::Matrix3::identity(),
+        position: nalgebra::Vector3::zeros(),
+        joints: SVector::from_fn(|i, _| 0.1 * i as f64),
+    };
+    // Zero velocity is the hardest case for propagation (products with 0).
+    let v = SVector::<f64, 14>::zeros();
+    let tau = SVector::<f64, 14>::zeros();
+    let mut obs = MomentumObserver::<A, 14>::uniform(300.0, 7000.0).unwrap();
+    obs.step(&q, &v, &tau).unwrap();
+    obs.step(&q, &v, &tau).unwrap();
+    let before = obs.clone();
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let expect = |r: Result<&SVector<f64, 14>, ObserverError>, what: &str| match r {
+            Err(ObserverError::NonFinite { what: w, sample: 2 }) => assert_eq!(w, what),
+            other => panic!("{what} = {bad}: {other:?}"),
+        };
+        for i in 0..14 {
+            let mut x = v;
+            x[i] = bad;
+            expect(obs.step_held(&q, &x, &tau, &tau), "v");
+            expect(obs.step_held(&q, &v, &x, &tau), "tau_known");
+            expect(obs.step_held(&q, &v, &tau, &x), "tau_held");
+        }
+        for i in 0..9 {
+            let mut c = q;
+            c.rotation[(i / 3, i % 3)] = bad;
+            expect(obs.step(&c, &v, &tau), "q");
+        }
+        for i in 0..3 {
+            let mut c = q;
+            c.position[i] = bad;
+            expect(obs.step(&c, &v, &tau), "q");
+        }
+        for i in 0..8 {
+            let mut c = q;
+            c.joints[i] = bad;
+            expect(obs.step(&c, &v, &tau), "q");
+        }
+    }
+    assert_eq!(obs.residual(), before.residual());
+    assert_eq!(obs.samples(), before.samples());
+}
