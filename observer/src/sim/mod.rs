@@ -261,19 +261,18 @@ fn cholesky_solve<const N: usize, const NV: usize>(
     let mut inv_diag = [0.0f64; N];
     for j in 0..N {
         let mut d = m[(off + j, off + j)];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
+        for x in &l[j][..j] {
+            d -= x * x;
         }
-        // Also false for NaN.
-        if !(d > 0.0) {
+        if d <= 0.0 || d.is_nan() {
             return None;
         }
         let inv = 1.0 / d.sqrt();
         inv_diag[j] = inv;
         for i in j + 1..N {
             let mut x = m[(off + i, off + j)];
-            for k in 0..j {
-                x -= l[i][k] * l[j][k];
+            for (a, b) in l[i][..j].iter().zip(&l[j][..j]) {
+                x -= a * b;
             }
             l[i][j] = x * inv;
         }
