@@ -110,7 +110,12 @@ mod tests {
         assert!(Probe::try_parse_from(["probe", "--smoothing", "sideways"]).is_err());
         let w = Probe::parse_from(["probe", "--velocity-window", "0.01"]).estimate;
         let o = w.options().expect("valid");
-        assert_eq!(o.velocity, Velocity::ZeroPhase { half_window_s: 0.01 });
+        assert_eq!(
+            o.velocity,
+            Velocity::ZeroPhase {
+                half_window_s: 0.01
+            }
+        );
         assert_eq!(o.smoothing, Smoothing::ZeroPhase);
     }
 }
