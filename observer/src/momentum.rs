@@ -204,7 +204,7 @@ where
     ) -> Result<&SVector<f64, NV>, ObserverError> {
         let n = self.samples;
         // Fast path: NaN and ±∞ propagate through M(q)v, Cᵀv − G and the update into p, the
-        // drift or r (x − x is 0 for finite x and NaN otherwise, so one sum checks a vector
+        // drift or r (0·x is ±0 for finite x and NaN otherwise, so one sum checks a vector
         // without branches). Only the base position enters none of them; it is checked
         // with q. The slow path runs only on a rejected sample, to name the input.
         let (p, obs) = D::momentum_observer_vector(q, v);
@@ -216,7 +216,7 @@ where
             let dz = p - self.p_prev - (drift + self.drift_prev) * half_h - tau_held * self.h;
             self.a.component_mul(&self.r) + self.b.component_mul(&dz)
         };
-        let poison = ((p - p) + (drift - drift) + (r - r) + (tau_held - tau_held)).sum();
+        let poison = (p * 0.0 + drift * 0.0 + r * 0.0 + tau_held * 0.0).sum();
         if !(poison == 0.0 && q.is_finite()) {
             return Err(self.name_non_finite(q, v, tau_known, tau_held, &p, &drift));
         }
