@@ -393,23 +393,24 @@ impl Aero {
                 let ux = ux0 + w.z * y;
                 let uz = uz0 - w.x * y;
                 let speed2 = ux * ux + uz * uz;
-                if speed2 < 1e-24 {
-                    continue;
-                }
                 // sin α : cos α = |u_z| : |u_x|; the square root is off the table's path.
                 let (cl, cd) = self.table.eval_sin_cos(uz.abs(), ux.abs());
-                let k = p.half_rho_area * speed2.sqrt();
-                let (mut sx, mut sz) = (k * cd * ux, k * cd * uz);
-                // No lift direction at α = 90° (cos α ≤ 1e-12, as in `strip_force`).
-                if ux * ux > 1e-24 * speed2 {
-                    let kl = if (uz < 0.0) != (ux < 0.0) {
-                        -k * cl
-                    } else {
-                        k * cl
-                    };
-                    sx -= kl * uz;
-                    sz += kl * ux;
-                }
+                // Selects rather than branches (the cases change from strip to strip): no force
+                // in still air (|u⊥|² < 1e-24, as in `strip_force`), and no lift direction at
+                // α = 90° (cos α ≤ 1e-12).
+                let k = if speed2 < 1e-24 {
+                    0.0
+                } else {
+                    p.half_rho_area * speed2.sqrt()
+                };
+                let kl = if ux * ux > 1e-24 * speed2 {
+                    k * cl
+                } else {
+                    0.0
+                };
+                let kl = if (uz < 0.0) != (ux < 0.0) { -kl } else { kl };
+                let sx = k * cd * ux - kl * uz;
+                let sz = k * cd * uz + kl * ux;
                 fx += sx;
                 fz += sz;
                 yfx += y * sx;

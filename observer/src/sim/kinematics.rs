@@ -64,6 +64,15 @@ impl KJoint {
         }
     }
 
+    /// The joint axis in the world, `r · axis`, for the frame `r` reached before this joint.
+    #[inline]
+    fn world_axis(&self, r: &Matrix3<f64>) -> Vector3<f64> {
+        match self.elementary {
+            Some((k, sign)) => r.column(k) * sign,
+            None => r * self.axis,
+        }
+    }
+
     /// `r ← r · Rot(axis, angle)`.
     #[inline]
     fn rotate(&self, r: &mut Matrix3<f64>, angle: f64) {
@@ -229,7 +238,7 @@ impl Kinematics {
             };
             for j in &b.joints {
                 let c = j.coord;
-                let axis = r * j.axis;
+                let axis = j.world_axis(&r);
                 f.axis[c] = axis;
                 w += axis * v[off + c];
                 j.rotate(&mut r, joints[c]);
@@ -312,6 +321,7 @@ mod tests {
                 j.rotate(&mut r, angle);
                 let expect = r0 * axis_rotation(a, angle);
                 assert!((r - expect).norm() < 1e-15, "axis {a:?}, angle {angle}");
+                assert!((j.world_axis(&r0) - r0 * a).norm() < 1e-16);
             }
         }
     }
