@@ -167,7 +167,8 @@ const OUTPUTS: [&[bool]; 8] = [
 /// Traces, checks and emits one validated model.
 pub fn generate(model: &model::Model) -> Result<Generated, Error> {
     let t0 = Instant::now();
-    let traced = trace::trace(model);
+    let mut traced = trace::trace(model);
+    let dag_nodes = traced.arena.len();
     let trace_ms = t0.elapsed().as_secs_f64() * 1e3;
     let t1 = Instant::now();
     let residuals = check::check(&model.name, &traced, check::DEFAULT_STATES, CHECK_SEED)
@@ -196,10 +197,10 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         mcg,
         po,
     ];
-    let programs: Vec<optimize::Program> = roots
-        .iter()
-        .map(|r| optimize::schedule(&traced.arena, r))
-        .collect();
+    let mut programs: Vec<optimize::Program> = Vec::with_capacity(roots.len());
+    for r in &roots {
+        programs.push(optimize::optimize(&mut traced.arena, r, CHECK_SEED).map_err(Error::Emit)?);
+    }
     let specs: Vec<emit::FunctionSpec<'_>> = FUNCTIONS
         .iter()
         .zip(&programs)
@@ -235,7 +236,7 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             nj: traced.nj,
             nv: traced.nv,
             bodies: model.bodies.len(),
-            dag_nodes: traced.arena.len(),
+            dag_nodes,
             functions,
             ops_mcg,
             ops_mcg_fused,

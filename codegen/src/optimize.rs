@@ -8,6 +8,7 @@
 
 use crate::expr::{Arena, Id, Node};
 use serde::Serialize;
+use std::collections::HashMap;
 
 /// Operation counts of one emitted function.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -134,3 +135,341 @@ pub fn schedule(arena: &Arena, roots: &[Id]) -> Program {
     p.counts.trig = p.trig_vars.len();
     p
 }
+
+/// One product term of a flattened sum: sign and factors (node ids, ascending).
+#[derive(Clone, Debug)]
+struct Term {
+    neg: bool,
+    factors: Vec<Id>,
+}
+
+/// Algebraic rewriting of one function's DAG before scheduling: returns new output ids
+/// (new nodes are appended to `arena`; the old ones stay, dead code is dropped later).
+///
+/// Maximal trees of additions (and of multiplications) whose interior nodes are used
+/// once in this function are flattened into sums of products; in each sum the factor
+/// shared by the most terms is pulled out, recursively (a·b + a·c → a·(b + c)). A node
+/// used more than once stays an atom, so nothing that is shared is ever recomputed and
+/// the count of operations can only go down. Only exact algebraic identities are
+/// used (distributivity, associativity, commutativity): the result differs from the
+/// traced expression by floating-point rounding only.
+pub fn rewrite(arena: &mut Arena, roots: &[Id], split: bool) -> Vec<Id> {
+    let n = arena.len();
+    let mut uses = vec![0u32; n];
+    let mut live = vec![false; n];
+    let mut stack: Vec<Id> = roots.to_vec();
+    for &r in roots {
+        uses[r as usize] += 1;
+    }
+    while let Some(id) = stack.pop() {
+        if live[id as usize] {
+            continue;
+        }
+        live[id as usize] = true;
+        match arena.node(id) {
+            Node::Add(a, b) | Node::Mul(a, b) => {
+                uses[a as usize] += 1;
+                uses[b as usize] += 1;
+                stack.push(a);
+                stack.push(b);
+            }
+            Node::Neg(a) => {
+                uses[a as usize] += 1;
+                stack.push(a);
+            }
+            _ => {}
+        }
+    }
+    // absorbed[c]: c is used once, by a parent that flattens it (sum into sum, product
+    // into sum or product); such nodes are never materialized on their own.
+    let mut absorbed = vec![false; n];
+    for id in 0..n {
+        if !live[id] {
+            continue;
+        }
+        let single = |c: Id| uses[c as usize] == 1;
+        match arena.node(id as Id) {
+            Node::Add(a, b) => {
+                for c in [a, b] {
+                    if single(c)
+                        && matches!(arena.node(c), Node::Add(..) | Node::Mul(..) | Node::Neg(_))
+                    {
+                        absorbed[c as usize] = true;
+                    }
+                }
+            }
+            Node::Neg(a) => {
+                if single(a) && matches!(arena.node(a), Node::Add(..) | Node::Mul(..)) {
+                    absorbed[a as usize] = true;
+                }
+            }
+            Node::Mul(a, b) => {
+                for c in [a, b] {
+                    if single(c) && matches!(arena.node(c), Node::Mul(..)) {
+                        absorbed[c as usize] = true;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut new_id: Vec<Id> = (0..n as Id).collect();
+    for id in 0..n {
+        if !live[id] || absorbed[id] {
+            continue;
+        }
+        let node = arena.node(id as Id);
+        if !matches!(node, Node::Add(..) | Node::Mul(..) | Node::Neg(_)) {
+            continue;
+        }
+        let mut terms = Vec::new();
+        expand_sum(
+            arena, &absorbed, &new_id, split, id as Id, false, &mut terms,
+        );
+        for t in &mut terms {
+            t.factors.sort_unstable();
+        }
+        new_id[id] = build_sum(arena, terms);
+    }
+    roots.iter().map(|&r| new_id[r as usize]).collect()
+}
+
+/// Maps an atom to its rebuilt id, moving a negation or a negative constant into the sign.
+fn atom(arena: &mut Arena, new_id: &[Id], x: Id, neg: &mut bool) -> Id {
+    let y = new_id[x as usize];
+    match arena.node(y) {
+        Node::Neg(z) => {
+            *neg = !*neg;
+            z
+        }
+        Node::Const(_) => {
+            let c = arena.as_const(y).unwrap_or(0.0);
+            if c < 0.0 {
+                *neg = !*neg;
+                arena.constant(-c)
+            } else {
+                y
+            }
+        }
+        _ => y,
+    }
+}
+
+fn expand_sum(
+    arena: &mut Arena,
+    absorbed: &[bool],
+    new_id: &[Id],
+    split: bool,
+    id: Id,
+    neg: bool,
+    out: &mut Vec<Term>,
+) {
+    // Explicit stack: sums accumulated over many bodies are long chains.
+    let mut stack = vec![(id, neg)];
+    while let Some((x, neg)) = stack.pop() {
+        match arena.node(x) {
+            Node::Add(a, b) => {
+                for c in [b, a] {
+                    if absorbed[c as usize] {
+                        stack.push((c, neg));
+                    } else {
+                        let mut t = Term {
+                            neg,
+                            factors: Vec::new(),
+                        };
+                        let f = atom(arena, new_id, c, &mut t.neg);
+                        push_factor(arena, split, f, &mut t);
+                        out.push(t);
+                    }
+                }
+            }
+            Node::Neg(a) => {
+                if absorbed[a as usize] {
+                    stack.push((a, !neg));
+                } else {
+                    let mut s = !neg;
+                    let f = atom(arena, new_id, a, &mut s);
+                    out.push(Term {
+                        neg: s,
+                        factors: vec![f],
+                    });
+                }
+            }
+            Node::Mul(..) => {
+                let mut t = Term {
+                    neg,
+                    factors: Vec::new(),
+                };
+                let mut ps = vec![x];
+                while let Some(p) = ps.pop() {
+                    match arena.node(p) {
+                        Node::Mul(a, b) if p == x || absorbed[p as usize] => {
+                            ps.push(b);
+                            ps.push(a);
+                        }
+                        _ => {
+                            let f = atom(arena, new_id, p, &mut t.neg);
+                            push_factor(arena, split, f, &mut t);
+                        }
+                    }
+                }
+                out.push(t);
+            }
+            _ => {
+                let mut s = neg;
+                let f = atom(arena, new_id, x, &mut s);
+                out.push(Term {
+                    neg: s,
+                    factors: vec![f],
+                });
+            }
+        }
+    }
+}
+
+/// Adds a factor to a term; a numeric multiple `c·x` (even a shared one) contributes c
+/// and x separately, so that the coefficient can be factored out of the sum.
+fn push_factor(arena: &mut Arena, split: bool, f: Id, t: &mut Term) {
+    if split {
+        if let Node::Mul(c, x) = arena.node(f) {
+            if arena.as_const(c).is_some() {
+                let mut neg = t.neg;
+                let c = atom_const(arena, c, &mut neg);
+                t.neg = neg;
+                t.factors.push(c);
+                t.factors.push(x);
+                return;
+            }
+        }
+    }
+    t.factors.push(f);
+}
+
+fn atom_const(arena: &mut Arena, c: Id, neg: &mut bool) -> Id {
+    let v = arena.as_const(c).unwrap_or(0.0);
+    if v < 0.0 {
+        *neg = !*neg;
+        arena.constant(-v)
+    } else {
+        c
+    }
+}
+
+/// Product of sorted factors (left fold).
+fn build_product(arena: &mut Arena, factors: &[Id]) -> Id {
+    let mut acc = ONE_ID;
+    for &f in factors {
+        acc = arena.mul(acc, f);
+    }
+    acc
+}
+
+const ONE_ID: Id = crate::expr::ONE;
+
+/// Greedy factoring of a sum of products: pull out the factor shared by most terms.
+fn build_sum(arena: &mut Arena, terms: Vec<Term>) -> Id {
+    if terms.len() > 1 {
+        let mut count: HashMap<Id, usize> = HashMap::new();
+        for t in &terms {
+            let mut prev = None;
+            for &f in &t.factors {
+                if prev != Some(f) {
+                    *count.entry(f).or_insert(0) += 1;
+                }
+                prev = Some(f);
+            }
+        }
+        // Most shared factor; ties broken by the smallest id (deterministic output).
+        let best = count
+            .iter()
+            .filter(|&(_, &c)| c >= 2)
+            .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+            .map(|(&f, _)| f);
+        if let Some(x) = best {
+            let (mut with, without): (Vec<Term>, Vec<Term>) =
+                terms.into_iter().partition(|t| t.factors.contains(&x));
+            for t in &mut with {
+                if let Some(k) = t.factors.iter().position(|&f| f == x) {
+                    t.factors.remove(k);
+                }
+            }
+            let inner = build_sum(arena, with);
+            let factored = arena.mul(x, inner);
+            if without.is_empty() {
+                return factored;
+            }
+            let rest = build_sum(arena, without);
+            return arena.add(factored, rest);
+        }
+    }
+    let mut acc = crate::expr::ZERO;
+    for t in &terms {
+        let p = build_product(arena, &t.factors);
+        acc = if t.neg {
+            arena.sub(acc, p)
+        } else {
+            arena.add(acc, p)
+        };
+    }
+    acc
+}
+
+/// Evaluates the traced outputs `old` and their rewritten forms `new` at `states` seeded
+/// random points (every variable uniform in [−1, 1]: the rewrites are identities for all
+/// values, not only for rotations) and fails when they differ by more than
+/// [`crate::check::TOLERANCE`] relative to the largest output.
+pub fn verify(
+    arena: &Arena,
+    old: &[Id],
+    new: &[Id],
+    states: usize,
+    seed: u64,
+) -> Result<f64, String> {
+    let mut rng = crate::check::Rng::new(seed);
+    let mut worst = 0.0f64;
+    for s in 0..states {
+        let vars: Vec<f64> = (0..arena.var_names.len())
+            .map(|_| rng.uniform(-1.0, 1.0))
+            .collect();
+        let val = arena.eval(&vars);
+        let scale = old
+            .iter()
+            .map(|&i| val[i as usize].abs())
+            .fold(1e-300, f64::max);
+        for (k, (&a, &b)) in old.iter().zip(new).enumerate() {
+            let r = (val[a as usize] - val[b as usize]).abs() / scale;
+            if !(r <= crate::check::TOLERANCE) {
+                return Err(format!(
+                    "codegen internal error: rewritten output {k} differs from the traced one by {r:.3e} (relative) at random state {s}"
+                ));
+            }
+            worst = worst.max(r);
+        }
+    }
+    Ok(worst)
+}
+
+/// Rewrites one function's outputs (see [`rewrite`]), checks the result against the
+/// traced outputs (see [`verify`]) and schedules it. Rewriting is tried with and without
+/// splitting shared numeric multiples, repeated while it helps, and the variant with the
+/// fewest operations is kept (the plain schedule of the traced outputs included).
+pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, String> {
+    let mut best = schedule(arena, roots);
+    for split in [false, true] {
+        let mut cur = roots.to_vec();
+        for _ in 0..MAX_PASSES {
+            let next = rewrite(arena, &cur, split);
+            let p = schedule(arena, &next);
+            if p.counts.total() >= best.counts.total() {
+                break;
+            }
+            verify(arena, roots, &next, 2, seed)?;
+            best = p;
+            cur = next;
+        }
+    }
+    Ok(best)
+}
+
+/// Rewrite passes per variant (each pass exposes new single-use sums to the next).
+const MAX_PASSES: usize = 4;
