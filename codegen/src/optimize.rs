@@ -153,7 +153,7 @@ struct Term {
 /// the count of operations can only go down. Only exact algebraic identities are
 /// used (distributivity, associativity, commutativity): the result differs from the
 /// traced expression by floating-point rounding only.
-pub fn rewrite(arena: &mut Arena, roots: &[Id], split: bool) -> Vec<Id> {
+pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8) -> Vec<Id> {
     let n = arena.len();
     let mut uses = vec![0u32; n];
     let mut live = vec![false; n];
@@ -259,7 +259,7 @@ fn expand_sum(
     arena: &mut Arena,
     absorbed: &[bool],
     new_id: &[Id],
-    split: bool,
+    split: u8,
     id: Id,
     neg: bool,
     out: &mut Vec<Term>,
@@ -327,12 +327,14 @@ fn expand_sum(
     }
 }
 
-/// Adds a factor to a term; a numeric multiple `c·x` (even a shared one) contributes c
-/// and x separately, so that the coefficient can be factored out of the sum.
-fn push_factor(arena: &mut Arena, split: bool, f: Id, t: &mut Term) {
-    if split {
+/// Adds a factor to a term. With `split` 1 a numeric multiple `c·x` (even a shared one)
+/// contributes c and x separately, so that the coefficient can be factored out of the
+/// sum; with `split` 2 every product does (the shared node may stay live elsewhere, so
+/// [`optimize`] keeps a split variant only when it counts fewer operations).
+fn push_factor(arena: &mut Arena, split: u8, f: Id, t: &mut Term) {
+    if split > 0 {
         if let Node::Mul(c, x) = arena.node(f) {
-            if arena.as_const(c).is_some() {
+            if split > 1 || arena.as_const(c).is_some() {
                 let mut neg = t.neg;
                 let c = atom_const(arena, c, &mut neg);
                 t.neg = neg;
@@ -450,22 +452,27 @@ pub fn verify(
 }
 
 /// Rewrites one function's outputs (see [`rewrite`]), checks the result against the
-/// traced outputs (see [`verify`]) and schedules it. Rewriting is tried with and without
-/// splitting shared numeric multiples, repeated while it helps, and the variant with the
-/// fewest operations is kept (the plain schedule of the traced outputs included).
+/// traced outputs (see [`verify`]) and schedules it. Three variants are tried — shared
+/// products kept as atoms, shared numeric multiples `c·x` split into c and x, every shared
+/// product split into its two factors — each repeated while it helps; the variant with
+/// the fewest operations is kept (the plain schedule of the traced outputs included).
 pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, String> {
     let mut best = schedule(arena, roots);
-    for split in [false, true] {
+    for split in [0, 1, 2] {
         let mut cur = roots.to_vec();
+        let mut cur_ops = usize::MAX;
         for _ in 0..MAX_PASSES {
             let next = rewrite(arena, &cur, split);
             let p = schedule(arena, &next);
-            if p.counts.total() >= best.counts.total() {
+            if p.counts.total() >= cur_ops {
                 break;
             }
-            verify(arena, roots, &next, 2, seed)?;
-            best = p;
+            cur_ops = p.counts.total();
             cur = next;
+            if p.counts.total() < best.counts.total() {
+                verify(arena, roots, &cur, 2, seed)?;
+                best = p;
+            }
         }
     }
     Ok(best)
