@@ -20,7 +20,10 @@
 //! - magnitudes: ½ ρ |u⊥|² A C_L(α) and ½ ρ |u⊥|² A C_D(α), A = chord × strip width, with
 //!   Dickinson's fits C_L = 0.225 + 1.58 sin(2.13α − 7.20°), C_D = 1.92 − 1.55 cos(2.04α −
 //!   9.82°), α in degrees (evaluated through a [`CoefficientTable`], equal to the formulas to
-//!   ~1e-9).
+//!   ~1e-10).
+//!
+//! The simulator evaluates all strips of a plate together in the body frame ([`Aero::evaluate`]);
+//! [`Aero::strip_force`] is the same force for one strip in world vectors (tests compare them).
 //!
 //! At α = 0 the fit's C_L(0) = 0.027 is applied along +n (a small discontinuity of the fit
 //! itself, since the fit is only defined on 0–90°).
