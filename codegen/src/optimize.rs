@@ -452,13 +452,15 @@ pub fn verify(
 }
 
 /// Rewrites one function's outputs (see [`rewrite`]), checks the result against the
-/// traced outputs (see [`verify`]) and schedules it. Three variants are tried — shared
-/// products kept as atoms, shared numeric multiples `c·x` split into c and x, every shared
-/// product split into its two factors — each repeated while it helps; the variant with
+/// traced outputs (see [`verify`]) and schedules it. Two variants are tried — shared
+/// products kept as atoms, every shared product split into its two factors — each
+/// repeated while it helps; the variant with
 /// the fewest operations is kept (the plain schedule of the traced outputs included).
 pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, String> {
     let mut best = schedule(arena, roots);
-    for split in [0, 1, 2] {
+    let mut best_roots = roots.to_vec();
+    // Variant 1 (split numeric multiples only) never beat both others on the shipped models.
+    for split in [0, 2] {
         let mut cur = roots.to_vec();
         let mut cur_ops = usize::MAX;
         for _ in 0..MAX_PASSES {
@@ -470,11 +472,12 @@ pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, S
             cur_ops = p.counts.total();
             cur = next;
             if p.counts.total() < best.counts.total() {
-                verify(arena, roots, &cur, 2, seed)?;
                 best = p;
+                best_roots.clone_from(&cur);
             }
         }
     }
+    verify(arena, roots, &best_roots, 2, seed)?;
     Ok(best)
 }
 
