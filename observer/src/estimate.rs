@@ -300,8 +300,17 @@ fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
     Ok(out)
 }
 
+/// Relative singular-value cut-off of the Joints-mode fit: force directions that the joint
+/// torques constrain less than this fraction of the best-constrained one are left out (set to
+/// zero) instead of amplified. Near some poses of the stroke the wing's lever arms line up and
+/// one direction becomes almost unobservable; without the cut-off the fit spikes there.
+/// Measured on the fit of the *true* aerodynamic joint torques (3 Hz, 1 m/s, −10°, 1 s), force
+/// NRMSE at cut-offs 1e-9 / 1e-2 / 3e-2 / 0.1 / 0.2: 37.9 / 36.7 / 29.6 / 19.9 / 21.1 %;
+/// a Tikhonov term of the same size does no better (20.2 % at 0.1 σ_max).
+pub const COP_RANK_TOLERANCE: f64 = 0.1;
+
 /// Least-squares force at a side's centre of pressure from the aerodynamic joint torques
-/// (joint rows of r). Uses an SVD pseudo-inverse (rank-tolerant).
+/// (joint rows of r). Uses a truncated-SVD pseudo-inverse ([`COP_RANK_TOLERANCE`]).
 fn fit_side(kin: &Kinematics, f: &Frames, side: &Side, r_joints: &[f64]) -> Vector3<f64> {
     let x = f.origin[side.body] + f.rotation[side.body] * side.point;
     // Rows: τ_c = (axis_c × (x − pivot_c)) · f  for the side's coordinates (at most 8).
@@ -316,7 +325,7 @@ fn fit_side(kin: &Kinematics, f: &Frames, side: &Side, r_joints: &[f64]) -> Vect
         b[row] = r_joints[c];
     }
     let svd = a.svd(true, true);
-    svd.solve(&b, 1e-9 * svd.singular_values.max())
+    svd.solve(&b, COP_RANK_TOLERANCE * svd.singular_values.max())
         .unwrap_or_else(|_| SVector::zeros())
 }
 

@@ -177,7 +177,9 @@ fn joints_only_mode_is_reported() {
         axes_n[0], axes_n[1], axes_n[2]
     );
     // Worse than the load cell (one centre of pressure per side), but a real estimate.
-    assert!(vec.is_finite() && vec < 0.6, "{vec}");
+    // (Measured 21.5 % noise-free and 22.8 % with default noise at this condition.)
+    assert!(vec.is_finite() && vec < 0.25, "{vec}");
+    assert!(vec_n.is_finite() && vec_n < 0.27, "{vec_n}");
     let est = estimate_log(&clean, Mode::Joints, &Options::causal(DEFAULT_GAIN)).unwrap();
     assert!(est.torque.iter().all(|t| t.iter().all(|x| x.is_nan())));
 }
