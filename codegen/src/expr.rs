@@ -76,6 +76,12 @@ impl Arena {
         &self.nodes
     }
 
+    /// The id of this exact node if it is already in the arena (children of `Add`/`Mul`
+    /// must be given in ascending order, as they are stored).
+    pub fn find(&self, n: Node) -> Option<Id> {
+        self.table.get(&n).copied()
+    }
+
     fn intern(&mut self, n: Node) -> Id {
         if let Some(&id) = self.table.get(&n) {
             return id;

@@ -153,7 +153,7 @@ struct Term {
 /// the count of operations can only go down. Only exact algebraic identities are
 /// used (distributivity, associativity, commutativity): the result differs from the
 /// traced expression by floating-point rounding only.
-pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8) -> Vec<Id> {
+pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8, reuse: bool) -> Vec<Id> {
     let n = arena.len();
     let mut uses = vec![0u32; n];
     let mut live = vec![false; n];
@@ -214,6 +214,7 @@ pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8) -> Vec<Id> {
         }
     }
     let mut new_id: Vec<Id> = (0..n as Id).collect();
+    let avail = Avail { live: &live, reuse };
     for id in 0..n {
         if !live[id] || absorbed[id] {
             continue;
@@ -229,7 +230,7 @@ pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8) -> Vec<Id> {
         for t in &mut terms {
             t.factors.sort_unstable();
         }
-        new_id[id] = build_sum(arena, terms);
+        new_id[id] = build_sum(arena, &avail, terms);
     }
     roots.iter().map(|&r| new_id[r as usize]).collect()
 }
@@ -358,9 +359,26 @@ fn atom_const(arena: &mut Arena, c: Id, neg: &mut bool) -> Id {
 }
 
 /// Product of sorted factors (left fold).
-fn build_product(arena: &mut Arena, factors: &[Id]) -> Id {
+fn build_product(arena: &mut Arena, av: &Avail<'_>, factors: &[Id]) -> Id {
+    let mut fs = factors.to_vec();
+    // Reuse products of two factors that the function computes anyway.
+    if av.reuse && fs.len() >= 3 && fs.len() <= PAIR_SEARCH {
+        'search: loop {
+            for i in 0..fs.len() {
+                for j in i + 1..fs.len() {
+                    let (x, y) = ordered(fs[i], fs[j]);
+                    if let Some(p) = av.has(arena.find(Node::Mul(x, y))) {
+                        fs[i] = p;
+                        fs.remove(j);
+                        continue 'search;
+                    }
+                }
+            }
+            break;
+        }
+    }
     let mut acc = ONE_ID;
-    for &f in factors {
+    for &f in &fs {
         acc = arena.mul(acc, f);
     }
     acc
@@ -369,7 +387,7 @@ fn build_product(arena: &mut Arena, factors: &[Id]) -> Id {
 const ONE_ID: Id = crate::expr::ONE;
 
 /// Greedy factoring of a sum of products: pull out the factor shared by most terms.
-fn build_sum(arena: &mut Arena, terms: Vec<Term>) -> Id {
+fn build_sum(arena: &mut Arena, av: &Avail<'_>, terms: Vec<Term>) -> Id {
     if terms.len() > 1 {
         let mut count: HashMap<Id, usize> = HashMap::new();
         for t in &terms {
@@ -395,25 +413,81 @@ fn build_sum(arena: &mut Arena, terms: Vec<Term>) -> Id {
                     t.factors.remove(k);
                 }
             }
-            let inner = build_sum(arena, with);
+            let inner = build_sum(arena, av, with);
             let factored = arena.mul(x, inner);
             if without.is_empty() {
                 return factored;
             }
-            let rest = build_sum(arena, without);
+            let rest = build_sum(arena, av, without);
             return arena.add(factored, rest);
         }
     }
+    let mut items: Vec<(Id, bool)> = terms
+        .iter()
+        .map(|t| (build_product(arena, av, &t.factors), t.neg))
+        .collect();
+    // Reuse sums of two terms that the function computes anyway (x + y built elsewhere).
+    if av.reuse && items.len() >= 3 && items.len() <= PAIR_SEARCH {
+        while let Some((i, j, s)) = find_pair(arena, av, &items) {
+            let neg = items[i].1 && items[j].1;
+            items[i] = (s, neg);
+            items.remove(j);
+        }
+    }
     let mut acc = crate::expr::ZERO;
-    for t in &terms {
-        let p = build_product(arena, &t.factors);
-        acc = if t.neg {
+    for &(p, neg) in &items {
+        acc = if neg {
             arena.sub(acc, p)
         } else {
             arena.add(acc, p)
         };
     }
     acc
+}
+
+/// Longest sum or product searched for reusable pairs (the search is cubic in it).
+const PAIR_SEARCH: usize = 24;
+
+/// Nodes known to be computed by the function being rewritten: live before the pass,
+/// or created by it.
+struct Avail<'a> {
+    live: &'a [bool],
+    /// Search for reusable pairs at all (costly: done in one final pass only).
+    reuse: bool,
+}
+
+impl Avail<'_> {
+    fn has(&self, id: Option<Id>) -> Option<Id> {
+        id.filter(|&x| self.live.get(x as usize).is_none_or(|&l| l))
+    }
+}
+
+fn ordered(a: Id, b: Id) -> (Id, Id) {
+    if a <= b { (a, b) } else { (b, a) }
+}
+
+/// Two signed terms whose sum (or difference) is an available node: (i, j, node), i < j.
+fn find_pair(arena: &Arena, av: &Avail<'_>, items: &[(Id, bool)]) -> Option<(usize, usize, Id)> {
+    for i in 0..items.len() {
+        for j in i + 1..items.len() {
+            let ((a, na), (b, nb)) = (items[i], items[j]);
+            let found = if na == nb {
+                let (x, y) = ordered(a, b);
+                av.has(arena.find(Node::Add(x, y)))
+            } else {
+                // x − y = Add(x, Neg(y)).
+                let (x, y) = if na { (b, a) } else { (a, b) };
+                av.has(arena.find(Node::Neg(y))).and_then(|ny| {
+                    let (p, q) = ordered(x, ny);
+                    av.has(arena.find(Node::Add(p, q)))
+                })
+            };
+            if let Some(s) = found {
+                return Some((i, j, s));
+            }
+        }
+    }
+    None
 }
 
 /// Evaluates the traced outputs `old` and their rewritten forms `new` at `states` seeded
@@ -459,12 +533,13 @@ pub fn verify(
 pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, String> {
     let mut best = schedule(arena, roots);
     let mut best_roots = roots.to_vec();
+    let mut best_split = 0;
     // Variant 1 (split numeric multiples only) never beat both others on the shipped models.
     for split in [0, 2] {
         let mut cur = roots.to_vec();
         let mut cur_ops = usize::MAX;
         for _ in 0..MAX_PASSES {
-            let next = rewrite(arena, &cur, split);
+            let next = rewrite(arena, &cur, split, false);
             let p = schedule(arena, &next);
             if p.counts.total() >= cur_ops {
                 break;
@@ -474,8 +549,16 @@ pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, S
             if p.counts.total() < best.counts.total() {
                 best = p;
                 best_roots.clone_from(&cur);
+                best_split = split;
             }
         }
+    }
+    // One last pass that also reuses pairs the function already computes.
+    let next = rewrite(arena, &best_roots, best_split, true);
+    let p = schedule(arena, &next);
+    if p.counts.total() < best.counts.total() {
+        best = p;
+        best_roots = next;
     }
     verify(arena, roots, &best_roots, 2, seed)?;
     Ok(best)
