@@ -198,10 +198,8 @@ pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8, reuse: bool) -> Vec<I
                     }
                 }
             }
-            Node::Neg(a) => {
-                if single(a) && matches!(arena.node(a), Node::Add(..) | Node::Mul(..)) {
-                    absorbed[a as usize] = true;
-                }
+            Node::Neg(a) if single(a) && matches!(arena.node(a), Node::Add(..) | Node::Mul(..)) => {
+                absorbed[a as usize] = true;
             }
             Node::Mul(a, b) => {
                 for c in [a, b] {
@@ -333,17 +331,16 @@ fn expand_sum(
 /// sum; with `split` 2 every product does (the shared node may stay live elsewhere, so
 /// [`optimize`] keeps a split variant only when it counts fewer operations).
 fn push_factor(arena: &mut Arena, split: u8, f: Id, t: &mut Term) {
-    if split > 0 {
-        if let Node::Mul(c, x) = arena.node(f) {
-            if split > 1 || arena.as_const(c).is_some() {
-                let mut neg = t.neg;
-                let c = atom_const(arena, c, &mut neg);
-                t.neg = neg;
-                t.factors.push(c);
-                t.factors.push(x);
-                return;
-            }
-        }
+    if let Node::Mul(c, x) = arena.node(f)
+        && (split > 1 || (split == 1 && arena.as_const(c).is_some()))
+    {
+        // A numeric factor is always the first child (see `Arena::mul`).
+        let mut neg = t.neg;
+        let c = atom_const(arena, c, &mut neg);
+        t.neg = neg;
+        t.factors.push(c);
+        t.factors.push(x);
+        return;
     }
     t.factors.push(f);
 }
@@ -566,3 +563,44 @@ pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, S
 
 /// Rewrite passes per variant (each pass exposes new single-use sums to the next).
 const MAX_PASSES: usize = 4;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn factors_common_terms_and_keeps_shared_nodes() {
+        let mut a = Arena::new();
+        let x = a.new_var("x");
+        let y = a.new_var("y");
+        let z = a.new_var("z");
+        let w = a.new_var("w");
+        // x·y + x·z + x·w: three muls and two adds become one mul and two adds.
+        let xy = a.mul(x, y);
+        let xz = a.mul(x, z);
+        let xw = a.mul(x, w);
+        let s = a.sum([xy, xz, xw]);
+        let before = schedule(&a, &[s]).counts.total();
+        let p = optimize(&mut a, &[s], 7).expect("verified");
+        assert_eq!(before, 5);
+        assert_eq!(p.counts.total(), 3);
+        // With x·y also an output it stays an atom: nothing is recomputed.
+        let p2 = optimize(&mut a, &[s, xy], 7).expect("verified");
+        assert!(p2.counts.total() <= schedule(&a, &[s, xy]).counts.total());
+        assert!(p2.roots.contains(&xy));
+    }
+
+    #[test]
+    fn pulls_numeric_coefficients_out() {
+        let mut a = Arena::new();
+        let x = a.new_var("x");
+        let y = a.new_var("y");
+        let t1 = a.scale(2.5, x);
+        let t2 = a.scale(2.5, y);
+        let s = a.add(t1, t2);
+        let p = optimize(&mut a, &[s], 7).expect("verified");
+        assert_eq!(p.counts.total(), 2, "2.5·(x + y)");
+        let v = a.eval(&[0.3, -1.1]);
+        assert!((v[p.roots[0] as usize] - 2.5 * (0.3 - 1.1)).abs() < 1e-15);
+    }
+}
