@@ -58,7 +58,7 @@ pub struct FigureData {
     /// [`crate::gait::Gait::downstroke_intervals_percent`]); the rest of the x range is the
     /// upstroke.
     pub downstroke: Vec<(f64, f64)>,
-    /// Title; `None` gives "<axis> over two wingbeats".
+    /// Title; `None` gives "`<axis>` over two wingbeats".
     pub title: Option<String>,
     /// Legend labels.
     pub labels: SeriesLabels,

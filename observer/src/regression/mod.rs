@@ -6,7 +6,7 @@
 //! - [`mlp`] and [`adam`]: the network and its hand-written backward pass and optimizer;
 //! - [`train`] → [`Trained`]: normalized, seeded, deterministic mini-batch training;
 //! - [`Trained::predict`]: allocation-free single-sample inference;
-//! - [`file`]: the one-JSON-file model format.
+//! - [`mod@file`]: the one-JSON-file model format.
 //!
 //! The target is whatever force the caller hands in: the CLI and the report use the
 //! inertia-compensated load-cell measurement (what a real rig has); the synthetic truth is for
