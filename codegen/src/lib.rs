@@ -1,8 +1,9 @@
 //! Build-time generator: a rigid-body model file in, checked and optimized Rust dynamics out.
 //!
 //! Pipeline (one module per stage): [`model`] parse and validate → [`tree`] kinematic tree →
-//! [`expr`] expression DAG ← [`trace`] symbolic trace of DESIGN §4 → [`optimize`] CSE and
-//! dead-code removal → [`check`] identities at random states → [`emit`] Rust source.
+//! [`expr`] expression DAG ← [`trace`] symbolic trace of DESIGN §4 → [`check`] identities at
+//! random states → [`optimize`] algebraic factoring (verified) and dead-code removal →
+//! [`emit`] Rust source.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 // `!(x <= tol)` is deliberate: it also rejects NaN. Index loops mirror the matrix formulas.

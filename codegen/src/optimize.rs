@@ -1,9 +1,12 @@
 //! Stage 5: per-function optimization and scheduling.
 //!
 //! Hash-consing in [`crate::expr`] already merges every repeated subexpression
-//! across all outputs of a function (they live in one arena). This stage
-//! removes dead code: it keeps only the nodes reachable from one function's
-//! outputs, in topological order, decides which negations fold into
+//! across all outputs of a function (they live in one arena). This stage first
+//! rewrites each function's DAG algebraically ([`optimize`]: common factors
+//! pulled out of sums, a·b + a·c → a·(b + c), without recomputing any shared
+//! node; the result is checked against the traced outputs at random points),
+//! then removes dead code ([`schedule`]): it keeps only the nodes reachable from
+//! the outputs, in topological order, decides which negations fold into
 //! subtractions, and counts the operations that will be emitted.
 
 use crate::expr::{Arena, Id, Node};
