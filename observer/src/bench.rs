@@ -13,6 +13,10 @@
 //! uses), `mcg_separate` three separate calls; likewise `momentum_observer_vector` (fused) and
 //! `…_separate`. The slice interface has no fused entry, so there `mcg` is three calls.
 //!
+//! The `vs reference` column divides medians measured one after the other; the M+C+G
+//! speed-up target is measured side by side instead ([`ratio_interleaved`]: alternating
+//! batches, median of per-round ratios), which load changes on a shared machine cannot skew.
+//!
 //! Aerobat is timed through its typed module (`generated::aerobat`, nalgebra static types, what
 //! the observer calls). Other built-in models go through the registry's slice interface, which
 //! adds the copy of q, v and the outputs (reported as `interface: "slice"`).
@@ -137,6 +141,90 @@ pub fn measure(name: &str, opts: &Options, mut f: impl FnMut(usize)) -> Timing {
         reference: None,
         speedup_vs_reference: None,
     }
+}
+
+/// Calls per batch so that a batch of `f` takes about `opts.batch_seconds` (also warms up).
+fn calibrate(opts: &Options, f: &mut impl FnMut(usize)) -> usize {
+    let target = opts.batch_seconds * 1e9;
+    let mut calls = 1usize;
+    loop {
+        let t = Instant::now();
+        for i in 0..calls {
+            f(i);
+        }
+        if t.elapsed().as_secs_f64() * 1e9 >= target || calls >= 1 << 24 {
+            return calls;
+        }
+        calls *= 2;
+    }
+}
+
+/// The speed ratio of `slow` over `fast` measured side by side: batches of the two alternate,
+/// and the result is the median over rounds of (ns per call of `slow`) / (ns per call of
+/// `fast`) within one round, so that load changes during the run affect both alike.
+pub fn ratio_interleaved(
+    opts: &Options,
+    mut fast: impl FnMut(usize),
+    mut slow: impl FnMut(usize),
+) -> f64 {
+    let (ca, cb) = (calibrate(opts, &mut fast), calibrate(opts, &mut slow));
+    let mut ratios = Vec::with_capacity(opts.batches.max(1));
+    let mut i = 0usize;
+    for _ in 0..opts.batches.max(1) {
+        let t = Instant::now();
+        for _ in 0..ca {
+            fast(i);
+            i = i.wrapping_add(1);
+        }
+        let ta = t.elapsed().as_secs_f64() / ca as f64;
+        let t = Instant::now();
+        for _ in 0..cb {
+            slow(i);
+            i = i.wrapping_add(1);
+        }
+        let tb = t.elapsed().as_secs_f64() / cb as f64;
+        ratios.push(tb / ta);
+    }
+    ratios.sort_by(f64::total_cmp);
+    ratios[ratios.len() / 2]
+}
+
+/// Side-by-side speed-up of the compiled fused M+C+G of Aerobat over the reference's three
+/// calls ([`ratio_interleaved`]).
+fn aerobat_mcg_speedup(model: &Model, opts: &Options) -> Result<f64, String> {
+    use generated::aerobat as a;
+    let states = random_states(model, opts.pool, opts.seed);
+    let typed: Vec<(a::Config, nalgebra::SVector<f64, { a::NV }>)> = states
+        .iter()
+        .map(|(s, v)| {
+            a::config_from_slice(&flat_q(s, true))
+                .zip(a::velocity_from_slice(v.as_slice()))
+                .ok_or_else(|| "aerobat: model file and compiled module disagree".to_string())
+        })
+        .collect::<Result<_, _>>()?;
+    let r = Reference::new(model);
+    let mut d = Data::new(&r);
+    let nv = r.nv();
+    let (mut m, mut c, mut g) = (
+        DMatrix::zeros(nv, nv),
+        DMatrix::zeros(nv, nv),
+        DVector::zeros(nv),
+    );
+    let n = states.len();
+    Ok(ratio_interleaved(
+        opts,
+        |i| {
+            let (q, v) = black_box(&typed[i % n]);
+            black_box(a::mass_coriolis_gravity(q, v));
+        },
+        |i| {
+            let (s, v) = black_box(&states[i % n]);
+            r.mass_matrix_into(&mut d, s, &mut m);
+            r.coriolis_matrix_into(&mut d, s, v, &mut c);
+            r.gravity_into(&mut d, s, &mut g);
+            black_box((&m, &c, &g));
+        },
+    ))
 }
 
 /// Seeded random states in the reference layout: any rotation, |p| ≤ 1, θ ∈ [−π, π], velocities
@@ -502,9 +590,9 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
     if typed {
         let get = |name: &str| results.iter().find(|t| t.name == name);
         if let Some(mcg) = get("mcg") {
-            let speedup = mcg.speedup_vs_reference.unwrap_or(0.0);
+            let speedup = aerobat_mcg_speedup(model, opts)?;
             targets.push(Target {
-                what: "compiled M+C+G speed-up over the reference".into(),
+                what: "compiled M+C+G speed-up over the reference (interleaved batches)".into(),
                 measured: speedup,
                 target: ">= 10x".into(),
                 met: speedup >= 10.0,
