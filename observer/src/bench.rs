@@ -108,21 +108,8 @@ pub struct Report {
 pub fn measure(name: &str, opts: &Options, mut f: impl FnMut(usize)) -> Timing {
     let start = Instant::now();
     let now = || start.elapsed().as_secs_f64() * 1e9;
-    // Warm up and size a batch to about batch_seconds.
-    let target = opts.batch_seconds * 1e9;
-    let mut calls = 1usize;
+    let calls = calibrate(opts, &mut f);
     let mut i = 0usize;
-    loop {
-        let t = now();
-        for _ in 0..calls {
-            f(i);
-            i = i.wrapping_add(1);
-        }
-        if now() - t >= target || calls >= 1 << 24 {
-            break;
-        }
-        calls *= 2;
-    }
     let mut samples = Vec::with_capacity(opts.batches.max(1));
     for _ in 0..opts.batches.max(1) {
         let t = now();
@@ -194,14 +181,7 @@ pub fn ratio_interleaved(
 fn aerobat_mcg_speedup(model: &Model, opts: &Options) -> Result<f64, String> {
     use generated::aerobat as a;
     let states = random_states(model, opts.pool, opts.seed);
-    let typed: Vec<(a::Config, nalgebra::SVector<f64, { a::NV }>)> = states
-        .iter()
-        .map(|(s, v)| {
-            a::config_from_slice(&flat_q(s, true))
-                .zip(a::velocity_from_slice(v.as_slice()))
-                .ok_or_else(|| "aerobat: model file and compiled module disagree".to_string())
-        })
-        .collect::<Result<_, _>>()?;
+    let typed = aerobat_pool(&states)?;
     let r = Reference::new(model);
     let mut d = Data::new(&r);
     let nv = r.nv();
@@ -309,20 +289,29 @@ pub fn reference_timings(model: &Model, opts: &Options) -> Vec<Timing> {
     out
 }
 
+/// One typed input of `generated::aerobat`: configuration and velocity.
+type AerobatInput = (
+    generated::aerobat::Config,
+    nalgebra::SVector<f64, { generated::aerobat::NV }>,
+);
+
+/// Reference states as the typed inputs of `generated::aerobat`.
+fn aerobat_pool(states: &[(State, DVector<f64>)]) -> Result<Vec<AerobatInput>, String> {
+    use generated::aerobat as a;
+    states
+        .iter()
+        .map(|(s, v)| {
+            a::config_from_slice(&flat_q(s, true))
+                .zip(a::velocity_from_slice(v.as_slice()))
+                .ok_or_else(|| "aerobat: model file and compiled module disagree on sizes".into())
+        })
+        .collect()
+}
+
 /// Times the compiled Aerobat through its typed module.
 fn aerobat_typed(model: &Model, opts: &Options) -> Result<Vec<Timing>, String> {
     use generated::aerobat as a;
-    let pool: Vec<(a::Config, nalgebra::SVector<f64, { a::NV }>)> =
-        random_states(model, opts.pool, opts.seed)
-            .iter()
-            .map(|(s, v)| {
-                let q = a::config_from_slice(&flat_q(s, true));
-                let v = a::velocity_from_slice(v.as_slice());
-                q.zip(v).ok_or_else(|| {
-                    "aerobat: model file and compiled module disagree on sizes".to_string()
-                })
-            })
-            .collect::<Result<_, _>>()?;
+    let pool = aerobat_pool(&random_states(model, opts.pool, opts.seed))?;
     let n = pool.len();
     let mut out = Vec::new();
     out.push(measure("mass_matrix", opts, |i| {
