@@ -49,7 +49,9 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Boxed error of the estimation functions.
 pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
 
-/// Default observer gain (rad/s) on every channel: K = 800 rad/s (127 Hz cut-off).
+/// Default gain (rad/s) of the real-time observer ([`Options::causal`], logged velocities):
+/// K = 800 rad/s (127 Hz cut-off) on every channel. Offline processing uses
+/// [`DEFAULT_OFFLINE_GAIN`].
 ///
 /// Bandwidth: the aerodynamic force of a 2.5–4 Hz wingbeat has most of its energy at f and 2f
 /// (lift peaks once per half-stroke) with content to about 5f = 20 Hz. A first-order low-pass
