@@ -12,15 +12,15 @@
 //!   (ω_B rows: −lc_t; ṗ_B rows: −R_B lc_f), is added to τ_known; the body rows of r are then the
 //!   aerodynamic wrench with the wings' inertia and gravity removed.
 //! - [`Mode::Joints`] (tethered, no load cell): the joint rows of r are the aerodynamic joint
-//!   torques. Per side, one force f_s (world) at a fixed centre of pressure x_s on the wing
-//!   explains them: τ_joints ≈ Σ_s J_{x_s}ᵀ f_s, solved per side by least squares (4 joint rows,
-//!   3 unknowns). Force = f_L + f_R; torque is NaN (not estimated).
+//!   torques. Per side, the force on each plate of the wing is modelled as one force in the
+//!   plate's chord–normal plane (a blade element's lift and drag have no spanwise component)
+//!   acting at the plate's centre of pressure; the two components per plate are fitted to the
+//!   side's joint torques by least squares ([`CopFit`]). Force = the sum over both sides;
+//!   torque is NaN (not estimated).
 //!
-//! Centre of pressure (Joints mode): on each wing plate's quarter-chord line, at the spanwise
-//! station whose distance from the shoulder (the side's first joint), in the zero pose, is
-//! r_cp = ∫ r³ dA / ∫ r² dA over all of that side's plates — the station where a single force
-//! gives the same moment about the shoulder as a pressure growing like r² (flapping velocity
-//! ∝ r). For the Aerobat plates this is about 0.11 m from the shoulder.
+//! Centre of pressure of a plate (Joints mode): on its quarter-chord line, at the spanwise
+//! station y_cp = ∫ y r² dA / ∫ r² dA, with r the distance from the side's shoulder in the
+//! zero pose: the centroid of a load growing like r² (flapping velocity ∝ r).
 //!
 //! Offline processing ([`Options`]): a recorded log can be processed non-causally, which
 //! removes the two largest errors of the real-time observer on the tethered rig (measured in
@@ -203,15 +203,29 @@ pub fn estimate_log(log: &Log, mode: Mode, opts: &Options) -> Result<Estimate, B
     estimate_log_with::<generated::aerobat::Model, 8, 14>(&model, log, mode, opts)
 }
 
-/// One side for the Joints mode: its centre of pressure and the coordinates that move it.
+/// One side for the Joints mode: the coordinates of its chain and its plates.
 #[derive(Clone, Debug)]
 struct Side {
-    body: usize,
-    /// Centre of pressure in `body`'s frame.
-    point: Vector3<f64>,
-    /// Coordinates of the chain (root to wing).
+    /// Coordinates of the chain (root to wing), at most [`MAX_SIDE_COORDS`].
     coords: Vec<usize>,
+    /// The side's plates, at most [`MAX_SIDE_PLATES`].
+    plates: Vec<SidePlate>,
 }
+
+/// A plate of a side: where its force acts and which of the side's coordinates move it.
+#[derive(Clone, Debug)]
+struct SidePlate {
+    body: usize,
+    /// Centre of pressure in `body`'s frame (the plate lies in the body's x–y plane).
+    point: Vector3<f64>,
+    /// Per entry of [`Side::coords`]: whether that coordinate's joint is on the path to `body`.
+    moved_by: Vec<bool>,
+}
+
+/// Largest number of coordinates per side in the Joints-mode fit.
+const MAX_SIDE_COORDS: usize = 8;
+/// Largest number of plates per side (two unknowns each) in the Joints-mode fit.
+const MAX_SIDE_PLATES: usize = 4;
 
 /// The sides for the Joints mode: every aero-carrying body with no aero-carrying descendant.
 fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
@@ -252,87 +266,97 @@ fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
             .get(1)
             .ok_or("an aero leaf body must not be the root")?;
         let shoulder = f.origin[shoulder_body];
-        let (mut m2, mut m3) = (0.0, 0.0);
-        for st in aero.strips.iter().filter(|s| chain.contains(&s.body)) {
-            let r = (f.origin[st.body] + f.rotation[st.body] * st.point - shoulder).norm();
-            m2 += r * r * st.area;
-            m3 += r * r * r * st.area;
-        }
-        if m2 <= 0.0 {
-            return Err(format!(
-                "side '{}': plates have no area",
-                model.bodies[leaf].name
-            ));
-        }
-        let r_cp = m3 / m2;
-        // The leaf plate's quarter-chord line: bisection for |x(y) − shoulder| = r_cp.
-        let surf = aero
-            .surfaces
-            .iter()
-            .find(|s| s.body == leaf)
-            .ok_or("aero leaf without surface")?;
-        let xq = surf.x_le - 0.25 * surf.chord;
-        let dist = |y: f64| {
-            (f.origin[leaf] + f.rotation[leaf] * Vector3::new(xq, y, 0.0) - shoulder).norm()
-        };
-        let (mut lo, mut hi) = (surf.y_start, surf.y_end);
-        let y = if dist(hi) <= r_cp {
-            hi
-        } else if dist(lo) >= r_cp {
-            lo
-        } else {
-            for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
-                if dist(mid) < r_cp { lo = mid } else { hi = mid }
-            }
-            0.5 * (lo + hi)
-        };
         let mut coords = Vec::new();
         for &b in &chain {
             for j in &model.bodies[b].joints {
                 coords.push(j.coordinate);
             }
         }
-        out.push(Side {
-            body: leaf,
-            point: Vector3::new(xq, y, 0.0),
-            coords,
-        });
+        if coords.len() > MAX_SIDE_COORDS {
+            return Err(format!(
+                "side '{}': {} coordinates, the fit takes at most {MAX_SIDE_COORDS}",
+                model.bodies[leaf].name,
+                coords.len()
+            ));
+        }
+        let moves = |c: usize, b: usize| {
+            let cb = kin.coordinate_body(c);
+            cb == b || is_ancestor(cb, b)
+        };
+        let mut plates = Vec::new();
+        for surf in aero.surfaces.iter().filter(|s| chain.contains(&s.body)) {
+            let (mut w, mut wy) = (0.0, 0.0);
+            for st in aero.strips.iter().filter(|st| st.body == surf.body) {
+                let r = (f.origin[st.body] + f.rotation[st.body] * st.point - shoulder).norm();
+                w += st.area * r * r;
+                wy += st.area * r * r * st.point.y;
+            }
+            if w <= 0.0 {
+                continue;
+            }
+            plates.push(SidePlate {
+                body: surf.body,
+                point: Vector3::new(surf.x_le - 0.25 * surf.chord, wy / w, 0.0),
+                moved_by: coords.iter().map(|&c| moves(c, surf.body)).collect(),
+            });
+        }
+        if plates.is_empty() || plates.len() > MAX_SIDE_PLATES {
+            return Err(format!(
+                "side '{}': {} plates with area, the fit takes 1 to {MAX_SIDE_PLATES}",
+                model.bodies[leaf].name,
+                plates.len()
+            ));
+        }
+        out.push(Side { coords, plates });
     }
     Ok(out)
 }
 
-/// Relative singular-value cut-off of the Joints-mode fit: force directions that the joint
+/// Relative singular-value cut-off of the Joints-mode fit: force components that the joint
 /// torques constrain less than this fraction of the best-constrained one are left out (set to
-/// zero) instead of amplified. Near some poses of the stroke the wing's lever arms line up and
-/// one direction becomes almost unobservable; without the cut-off the fit spikes there.
-/// Measured on the fit of the *true* aerodynamic joint torques (3 Hz, 1 m/s, −10°, 1 s), force
-/// NRMSE at cut-offs 1e-9 / 1e-2 / 3e-2 / 0.1 / 0.2: 37.9 / 36.7 / 29.6 / 19.9 / 21.1 %;
-/// a Tikhonov term of the same size does no better (20.2 % at 0.1 σ_max).
+/// zero) instead of amplified. Near some poses of the stroke the lever arms line up and a
+/// component becomes almost unobservable; without the cut-off the fit spikes there.
 pub const COP_RANK_TOLERANCE: f64 = 0.1;
 
-/// Least-squares force at a side's centre of pressure from the aerodynamic joint torques
-/// (joint rows of r). Uses a truncated-SVD pseudo-inverse ([`COP_RANK_TOLERANCE`]).
+/// Least-squares plate forces of one side from its aerodynamic joint torques (joint rows of r):
+/// per plate, a normal and a chordwise component at the plate's centre of pressure, so
+/// τ_c = Σ_plates (axis_c × (x_p − pivot_c)) · (λ_n n_p + λ_t t_p) over the coordinates c that
+/// move the plate. Truncated-SVD pseudo-inverse ([`COP_RANK_TOLERANCE`]). Returns the side's
+/// total force (world).
 fn fit_side(kin: &Kinematics, f: &Frames, side: &Side, r_joints: &[f64]) -> Vector3<f64> {
-    let x = f.origin[side.body] + f.rotation[side.body] * side.point;
-    // Rows: τ_c = (axis_c × (x − pivot_c)) · f  for the side's coordinates (at most 8).
-    let mut a = SMatrix::<f64, 8, 3>::zeros();
-    let mut b = SVector::<f64, 8>::zeros();
-    for (row, &c) in side.coords.iter().enumerate().take(8) {
-        let pivot = f.origin[kin.coordinate_body(c)];
-        let jc = f.axis[c].cross(&(x - pivot));
-        for k in 0..3 {
-            a[(row, k)] = jc[k];
+    let mut a = SMatrix::<f64, MAX_SIDE_COORDS, { 2 * MAX_SIDE_PLATES }>::zeros();
+    let mut b = SVector::<f64, MAX_SIDE_COORDS>::zeros();
+    let mut dirs = [Vector3::zeros(); 2 * MAX_SIDE_PLATES];
+    for (p, plate) in side.plates.iter().enumerate() {
+        let rot = &f.rotation[plate.body];
+        let x = f.origin[plate.body] + rot * plate.point;
+        // Plate normal (body e3) and chord direction (body e1).
+        for (k, dir) in [rot.column(2).into_owned(), rot.column(0).into_owned()]
+            .into_iter()
+            .enumerate()
+        {
+            dirs[2 * p + k] = dir;
+            for (row, &c) in side.coords.iter().enumerate() {
+                if plate.moved_by[row] {
+                    let pivot = f.origin[kin.coordinate_body(c)];
+                    a[(row, 2 * p + k)] = f.axis[c].cross(&(x - pivot)).dot(&dir);
+                }
+            }
         }
+    }
+    for (row, &c) in side.coords.iter().enumerate() {
         b[row] = r_joints[c];
     }
     let svd = a.svd(true, true);
-    svd.solve(&b, COP_RANK_TOLERANCE * svd.singular_values.max())
-        .unwrap_or_else(|_| SVector::zeros())
+    let lambda = svd
+        .solve(&b, COP_RANK_TOLERANCE * svd.singular_values.max())
+        .unwrap_or_else(|_| SVector::zeros());
+    dirs.iter().zip(lambda.iter()).map(|(d, l)| d * *l).sum()
 }
 
-/// The Joints-mode map from aerodynamic joint torques to one force per side at each wing's
-/// centre of pressure (see the module documentation), for any model with `aero` surfaces.
+/// The Joints-mode map from aerodynamic joint torques to one in-plane force per plate at each
+/// plate's centre of pressure (see the module documentation), for any model with `aero`
+/// surfaces.
 #[derive(Clone, Debug)]
 pub struct CopFit {
     kin: Kinematics,
@@ -352,9 +376,12 @@ impl CopFit {
         })
     }
 
-    /// Each side's wing body and centre of pressure in that body's frame.
+    /// Every plate's body and centre of pressure in that body's frame, side by side.
     pub fn centres(&self) -> Vec<(usize, Vector3<f64>)> {
-        self.sides.iter().map(|s| (s.body, s.point)).collect()
+        self.sides
+            .iter()
+            .flat_map(|s| s.plates.iter().map(|p| (p.body, p.point)))
+            .collect()
     }
 
     /// Total force (world) of the per-side least-squares fit to the joint torques `tau_joints`

@@ -176,17 +176,19 @@ fn joints_only_mode_is_reported() {
         "joints only, default noise: NRMSE {vec_n:.4} (Fx {:.4}, Fy {:.4}, Fz {:.4})",
         axes_n[0], axes_n[1], axes_n[2]
     );
-    // Worse than the load cell (one centre of pressure per side), but a real estimate.
-    // (Measured 21.5 % noise-free and 22.8 % with default noise at this condition.)
-    assert!(vec.is_finite() && vec < 0.25, "{vec}");
-    assert!(vec_n.is_finite() && vec_n < 0.27, "{vec_n}");
+    // Worse than the load cell (one in-plane force per plate at a fixed point), but a real
+    // estimate.
+    // (Measured 5.9 % noise-free and 9.0 % with default noise at this condition; the plate
+    // model's own error on the true joint torques is 6.0 %.)
+    assert!(vec.is_finite() && vec < 0.08, "{vec}");
+    assert!(vec_n.is_finite() && vec_n < 0.12, "{vec_n}");
     let est = estimate_log(&clean, Mode::Joints, &Options::causal(DEFAULT_GAIN)).unwrap();
     assert!(est.torque.iter().all(|t| t.iter().all(|x| x.is_nan())));
 }
 
-/// Where the Joints-mode gap comes from: the same centre-of-pressure fit applied to the *true*
-/// aerodynamic joint torques (no observer, no noise) gives the model error of "one force per
-/// side at a fixed point"; the observer's own error on the joint rows is small next to it.
+/// Where the Joints-mode gap comes from: the same plate fit applied to the *true* aerodynamic
+/// joint torques (no observer, no noise) gives the model error of "one in-plane force per plate
+/// at a fixed point"; the observer's own error on the joint rows is small next to it.
 #[test]
 fn joints_only_gap_is_the_centre_of_pressure_model() {
     let model = sim_support::model();
