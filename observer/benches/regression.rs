@@ -4,30 +4,11 @@
 //! reports it per sample as elements/s).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use observer::regression::{
-    FeatureSet, Features, Mlp, Normalization, Preset, TrainConfig, TrainInfo, Trained, mlp,
-};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use observer::regression::{FeatureSet, Features, Preset, TrainConfig, Trained, mlp};
 use std::hint::black_box;
 
 fn model(preset: Preset, set: FeatureSet) -> Trained {
-    let cfg = TrainConfig::new(preset, set);
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let mlp = Mlp::new(&cfg.sizes(), &mut rng);
-    let unit = |n: usize| Normalization {
-        mean: vec![0.1; n],
-        std: vec![0.7; n],
-    };
-    let info = TrainInfo {
-        config: cfg,
-        samples: 0,
-        train_conditions: vec![],
-        test_conditions: vec![],
-        loss_history: vec![],
-        seconds: 0.0,
-    };
-    Trained::from_parts(set, mlp, unit(set.len()), unit(3), info).expect("model")
+    Trained::untrained(TrainConfig::new(preset, set), 1).expect("model")
 }
 
 /// The single-sample loop before the SIMD kernel (SSE2 only: four W rows per pass over z).

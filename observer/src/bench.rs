@@ -422,24 +422,10 @@ const MLP_BATCH_ROWS: usize = 256;
 /// [`crate::regression::Trained::predict_batch`] on 256 rows (short enough
 /// for a batch to run inside one time slice, see the module docs).
 fn mlp_timings(opts: &Options) -> Result<Vec<Timing>, String> {
-    use crate::regression::{Features, Mlp, Normalization, TrainConfig, TrainInfo, Trained};
+    use crate::regression::{Features, TrainConfig, Trained};
     let cfg = TrainConfig::default();
     let set = cfg.features;
-    let mlp = Mlp::new(&cfg.sizes(), &mut ChaCha8Rng::seed_from_u64(opts.seed));
-    let norm = |n: usize| Normalization {
-        mean: vec![0.1; n],
-        std: vec![0.7; n],
-    };
-    let info = TrainInfo {
-        config: cfg,
-        samples: 0,
-        train_conditions: vec![],
-        test_conditions: vec![],
-        loss_history: vec![],
-        seconds: 0.0,
-    };
-    let mut model =
-        Trained::from_parts(set, mlp, norm(set.len()), norm(3), info).map_err(|e| e.to_string())?;
+    let mut model = Trained::untrained(cfg, opts.seed).map_err(|e| e.to_string())?;
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let rows: Vec<Vec<f64>> = (0..opts.pool.max(1))
         .map(|_| {

@@ -8,11 +8,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use observer::regression::{
-    FeatureSet, Mlp, Normalization, Preset, TrainConfig, TrainInfo, Trained,
-};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use observer::regression::{FeatureSet, Preset, TrainConfig, Trained};
 
 struct Counting;
 
@@ -55,23 +51,7 @@ fn single_sample_inference_does_not_allocate() {
         (Preset::PaperResults, FeatureSet::Phase),
         (Preset::PaperMethod, FeatureSet::Paper),
     ] {
-        let cfg = TrainConfig::new(preset, set);
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mlp = Mlp::new(&cfg.sizes(), &mut rng);
-        let norm = |n: usize| Normalization {
-            mean: vec![0.2; n],
-            std: vec![1.5; n],
-        };
-        let info = TrainInfo {
-            config: cfg,
-            samples: 0,
-            train_conditions: vec![],
-            test_conditions: vec![],
-            loss_history: vec![],
-            seconds: 0.0,
-        };
-        let mut model =
-            Trained::from_parts(set, mlp, norm(set.len()), norm(3), info).expect("model");
+        let mut model = Trained::untrained(TrainConfig::new(preset, set), 3).expect("model");
         let x: Vec<f64> = (0..set.len()).map(|i| 0.1 * i as f64).collect();
         let mut out = [0.0; 3];
         let mut sum = 0.0;

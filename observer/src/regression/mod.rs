@@ -240,6 +240,27 @@ impl PartialEq for Trained {
 }
 
 impl Trained {
+    /// An untrained model of `config`'s architecture and feature set: seeded initial weights
+    /// (as training starts from) and a fixed normalization (mean 0.1, scale 0.7 per column),
+    /// for benchmarks and tests whose cost or checks do not depend on the weights.
+    pub fn untrained(config: TrainConfig, seed: u64) -> Result<Self, Error> {
+        let set = config.features;
+        let mlp = Mlp::new(&config.sizes(), &mut ChaCha8Rng::seed_from_u64(seed));
+        let norm = |n: usize| Normalization {
+            mean: vec![0.1; n],
+            std: vec![0.7; n],
+        };
+        let info = TrainInfo {
+            config,
+            samples: 0,
+            train_conditions: vec![],
+            test_conditions: vec![],
+            loss_history: vec![],
+            seconds: 0.0,
+        };
+        Trained::from_parts(set, mlp, norm(set.len()), norm(OUTPUTS.len()), info)
+    }
+
     /// Assembles a model; checks that the parts fit together.
     pub fn from_parts(
         features: FeatureSet,
