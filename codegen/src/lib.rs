@@ -12,7 +12,9 @@
 pub mod check;
 pub mod emit;
 pub mod expr;
-pub mod model;
+/// The model file (schema, parse, validate) lives in its own crate, `model`; re-exported so that
+/// `codegen::model::Model` keeps working.
+pub use model;
 pub mod optimize;
 pub mod trace;
 pub mod tree;

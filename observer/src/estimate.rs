@@ -27,7 +27,7 @@
 //! [`Options::offline`]'s documentation):
 //!
 //! - [`Velocity::ZeroPhase`]: the joint velocities are re-estimated from the logged (quantized)
-//!   angles by a centred least-squares slope ([`crate::sensors::zero_phase_velocity`]) instead
+//!   angles by a centred least-squares slope ([`crate::filters::zero_phase_velocity`]) instead
 //!   of the log's `qd_*` columns (a causal tracker's output on the synthetic rig);
 //! - [`Smoothing::ZeroPhase`]: the residual r of the causal observer is filtered again
 //!   backwards in time with the same pole, so that each channel is the zero-phase low-pass
@@ -41,10 +41,10 @@
 
 use crate::log::{Log, LogError, q_column, qd_column, tau_column};
 use crate::momentum::MomentumObserver;
-use crate::sim::kinematics::{Frames, Kinematics};
-use codegen::model::Model;
 use generated::{Dynamics, FloatingConfig};
+use model::Model;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use rbd::kinematics::{Frames, Kinematics};
 
 /// Boxed error of the estimation functions.
 pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
@@ -105,7 +105,7 @@ pub enum Velocity {
     /// The log's `qd_NAME` columns, as recorded.
     Log,
     /// Re-estimated from the `q_NAME` columns, zero-phase, over ±`half_window_s` seconds
-    /// ([`crate::sensors::zero_phase_velocity`]). Base velocities stay as logged.
+    /// ([`crate::filters::zero_phase_velocity`]). Base velocities stay as logged.
     ZeroPhase {
         /// Half-width of the centred window (s).
         half_window_s: f64,
@@ -171,7 +171,7 @@ impl Options {
         Options {
             gain: DEFAULT_OFFLINE_GAIN,
             velocity: Velocity::ZeroPhase {
-                half_window_s: crate::sensors::DEFAULT_ZERO_PHASE_HALF_WINDOW_S,
+                half_window_s: crate::filters::DEFAULT_ZERO_PHASE_HALF_WINDOW_S,
             },
             smoothing: Smoothing::ZeroPhase,
         }
@@ -199,7 +199,7 @@ pub struct Estimate {
 
 /// Runs the observer over a log of the Aerobat (the compiled `generated::aerobat` model).
 pub fn estimate_log(log: &Log, mode: Mode, opts: &Options) -> Result<Estimate, BoxError> {
-    let model = crate::sim::aerobat_model()?;
+    let model = crate::aerobat_model()?;
     estimate_log_with::<generated::aerobat::Model, 8, 14>(&model, log, mode, opts)
 }
 
@@ -229,7 +229,8 @@ const MAX_SIDE_PLATES: usize = 4;
 
 /// The sides for the Joints mode: every aero-carrying body with no aero-carrying descendant.
 fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
-    let aero = crate::aero::Aero::from_model(model)?;
+    // The plates come from the model description, not from the simulator's aerodynamics.
+    let aero = model::plates::Plates::from_model(model)?;
     let has_aero = |b: usize| aero.surfaces.iter().any(|s| s.body == b);
     let is_ancestor = |a: usize, mut b: usize| {
         while let Some(p) = model.bodies[b].parent {
@@ -286,10 +287,11 @@ fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
         let mut plates = Vec::new();
         for surf in aero.surfaces.iter().filter(|s| chain.contains(&s.body)) {
             let (mut w, mut wy) = (0.0, 0.0);
-            for st in aero.strips.iter().filter(|st| st.body == surf.body) {
-                let r = (f.origin[st.body] + f.rotation[st.body] * st.point - shoulder).norm();
-                w += st.area * r * r;
-                wy += st.area * r * r * st.point.y;
+            for (y, area) in aero.strips_of(surf) {
+                let point = Vector3::new(surf.x_quarter_chord(), y, 0.0);
+                let r = (f.origin[surf.body] + f.rotation[surf.body] * point - shoulder).norm();
+                w += area * r * r;
+                wy += area * r * r * y;
             }
             if w <= 0.0 {
                 continue;
@@ -483,7 +485,7 @@ where
             let m = ((half_window_s / h).round() as usize).max(1);
             reestimated = q
                 .iter()
-                .map(|angles| crate::sensors::zero_phase_velocity(angles, 1.0 / h, m))
+                .map(|angles| crate::filters::zero_phase_velocity(angles, 1.0 / h, m))
                 .collect();
             reestimated.iter().map(Vec::as_slice).collect()
         }

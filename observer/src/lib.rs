@@ -1,20 +1,27 @@
-//! Aerodynamic force estimation for morphing-wing flying robots.
+//! The estimator: aerodynamic force estimation for morphing-wing flying robots from rig logs.
 //!
-//! Consumes the compiled dynamics of `generated` and holds the momentum observer, the rig
-//! simulator, the synthetic aerodynamics, sensor models, the MLP baseline and the report.
+//! - [`momentum`]: the generalized-momentum observer over the compiled dynamics of `generated`;
+//! - [`estimate`]: its three modes over a whole log (free flight, load cell, joints only);
+//! - [`filters`]: the offline velocity filter the modes apply to logged angles;
+//! - [`log`]: the CSV log format, its reader and writer, and the one atomic file writer;
+//! - [`progress`]: the small trait through which libraries report progress.
+//!
+//! This crate depends only on the model description (`model`), the kinematics (`rbd`) and the
+//! compiled dynamics (`generated`): not on the simulator, its synthetic truth, or any UI crate.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod aero;
-pub mod bench;
-pub mod cli;
 pub mod estimate;
-pub mod figures;
-pub mod gait;
+pub mod filters;
 pub mod log;
 pub mod momentum;
-pub mod reference;
-pub mod regression;
-pub mod report;
-pub mod sensors;
-pub mod sim;
+pub mod progress;
+
+/// The Aerobat model file that `generated::aerobat` was compiled from, embedded in the binary
+/// (so that nothing looks for the models directory at run time).
+pub const AEROBAT_JSON: &str = include_str!("../../models/aerobat.json");
+
+/// Parses the embedded Aerobat model.
+pub fn aerobat_model() -> Result<model::Model, model::ModelError> {
+    model::parse(AEROBAT_JSON, "models/aerobat.json")
+}

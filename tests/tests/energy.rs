@@ -52,12 +52,11 @@ struct Drift {
 fn integrate(sub: &Subject, c: &Case, gravity_on: bool, h: f64) -> Drift {
     let mut d = sub.data();
     let zero = DVector::zeros(c.v.len());
-    let energy =
-        |d: &mut observer::reference::Data, s: &observer::reference::State, v: &DVector<f64>| {
-            let t = sub.kinetic(s, v);
-            let u = if gravity_on { sub.potential(d, s) } else { 0.0 };
-            (t, t + u)
-        };
+    let energy = |d: &mut rbd::reference::Data, s: &rbd::reference::State, v: &DVector<f64>| {
+        let t = sub.kinetic(s, v);
+        let u = if gravity_on { sub.potential(d, s) } else { 0.0 };
+        (t, t + u)
+    };
     let (t0, e0) = energy(&mut d, &c.state, &c.v);
     let (mut s, mut v) = (c.state.clone(), c.v.clone());
     let (mut worst, mut t_max, mut omega) = (0.0f64, t0, 0.0f64);
@@ -137,7 +136,7 @@ fn rk4_energy_error_is_fourth_order() {
         .find(|s| s.name() == "aerobat")
         .expect("aerobat is compiled");
     let model = sub.reference.model().clone();
-    let mut state = observer::reference::State::zero(&model);
+    let mut state = rbd::reference::State::zero(&model);
     state.joints = DVector::from_vec(vec![-0.4, 0.05, -0.65, 0.1, -0.4, 0.05, -0.65, 0.1]);
     let v = DVector::from_vec(vec![
         0.5, -0.3, 0.2, 0.1, 0.0, 0.2, 8.0, 1.0, 10.0, -1.0, 8.0, 1.0, 10.0, -1.0,
@@ -196,10 +195,9 @@ fn power_balance_under_random_torques() {
             let mut d = sub.data();
             let tau = sub.mass(&c.state) * DVector::from_vec(ar);
             let h = 1e-4 / c.v.amax().max(1e-3);
-            let e =
-                |d: &mut observer::reference::Data,
-                 s: &observer::reference::State,
-                 v: &DVector<f64>| { sub.kinetic(s, v) + sub.potential(d, s) };
+            let e = |d: &mut rbd::reference::Data, s: &rbd::reference::State, v: &DVector<f64>| {
+                sub.kinetic(s, v) + sub.potential(d, s)
+            };
             let (sp, vp) = rk4_step(&sub, &c.state, &c.v, &tau, h, true);
             let (sm, vm) = rk4_step(&sub, &c.state, &c.v, &tau, -h, true);
             let rate = (e(&mut d, &sp, &vp) - e(&mut d, &sm, &vm)) / (2.0 * h);

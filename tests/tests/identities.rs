@@ -1,5 +1,5 @@
 //! Property tests of the dynamics identities (DESIGN §9) on the COMPILED code of every model in
-//! `models/`, against the independent numeric reference (`observer::reference`).
+//! `models/`, against the independent numeric reference (`rbd::reference`).
 //!
 //! Every property runs [`common::CASES`] seeded cases per model. Tolerances are relative to the
 //! natural scale of each quantity (stated at each check); the finite-difference ones are derived
@@ -220,7 +220,7 @@ fn a_flipped_coriolis_entry_is_caught() {
             coriolis_matrix: broken_coriolis,
             ..good
         },
-        reference: observer::reference::Reference::new(
+        reference: rbd::reference::Reference::new(
             &common::model_files()
                 .into_iter()
                 .find(|m| m.name == "aerobat")

@@ -2,12 +2,12 @@
 //! reference, seeded proptest runners, random states and an RK4 integrator on SO(3) × R³ × Rⁿ.
 #![allow(dead_code)] // each test file uses a different subset
 
-use codegen::model::Model;
 use generated::ModelEntry;
+use model::Model;
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
-use observer::reference::{Data, Reference, State};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use rbd::reference::{Data, Reference, State};
 
 /// Cases per property (the brief's ~64); `PROPTEST_CASES` is not consulted so runs are
 /// reproducible and bounded.
@@ -36,7 +36,7 @@ pub fn model_files() -> Vec<Model> {
     paths.sort();
     paths
         .iter()
-        .map(|p| codegen::model::load(p).expect("shipped model parses"))
+        .map(|p| model::load(p).expect("shipped model parses"))
         .collect()
 }
 
@@ -81,7 +81,7 @@ impl Case {
 }
 
 /// The registry's flat configuration: `[R row-major, p, θ]` or `θ`.
-pub use observer::bench::flat_q;
+pub use aerobat_cli::bench::flat_q;
 
 /// Velocity scales of "Aerobat flapping-scale" motion: body rates (rad/s), base linear velocity
 /// (m/s), joint rates (rad/s). At 4 Hz the elbow's 1.33 rad amplitude moves at up to
@@ -95,7 +95,7 @@ pub const JOINT_RATE: f64 = 33.0;
 /// Random states: any rotation (rotation vector in a ball of radius π√3), |p| ≤ 1, θ ∈ [−π, π],
 /// velocities up to the flapping scales.
 pub fn case_strategy(m: &Model) -> impl Strategy<Value = Case> + use<> {
-    let (nj, floating) = (m.nj(), m.base == codegen::model::Base::Floating);
+    let (nj, floating) = (m.nj(), m.base == model::Base::Floating);
     let unit = -1.0f64..1.0;
     (
         prop::array::uniform3(-std::f64::consts::PI..std::f64::consts::PI),

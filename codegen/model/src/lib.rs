@@ -1,0 +1,701 @@
+//! Stage 1 of the pipeline: parse and validate a model file (DESIGN §3).
+//!
+//! The output, [`Model`], is the constant description every later stage and
+//! the numeric reference work from. Nothing here panics on any input: every
+//! problem becomes a [`ModelError`] naming the file, the body or joint, and
+//! the field.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+// `!(x > tol)` is deliberate: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod plates;
+
+use serde_json::{Map, Value};
+use std::fmt;
+use std::path::Path;
+
+/// Whether the root body is free (6 extra velocity coordinates) or welded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Base {
+    /// Root body free in space: `v = [ω_B (body), ṗ_B (world), θ̇]`.
+    Floating,
+    /// Root body fixed to the world: `v = θ̇`.
+    Fixed,
+}
+
+/// One elementary revolute joint of a body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// Joint (and coordinate) name; a safe Rust identifier.
+    pub name: String,
+    /// Unit rotation axis, in the frame reached so far.
+    pub axis: [f64; 3],
+    /// Index of this joint's angle in `Model::coordinates`.
+    pub coordinate: usize,
+}
+
+/// One rigid body of the tree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    /// Body name; a safe Rust identifier.
+    pub name: String,
+    /// Index of the parent body in `Model::bodies` (always smaller), or `None` for the root.
+    pub parent: Option<usize>,
+    /// Joint frame origin in the parent's frame.
+    pub origin: [f64; 3],
+    /// Elementary rotations, applied in order.
+    pub joints: Vec<Joint>,
+    /// Mass in kg.
+    pub mass: f64,
+    /// Centre of mass in the body's own frame.
+    pub com: [f64; 3],
+    /// Inertia about the centre of mass, body frame, symmetric.
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// A validated model: the constant description of the tree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// Model name; a safe Rust identifier (becomes the generated module name).
+    pub name: String,
+    /// Gravity magnitude (m/s²), acting along −e3 of the world.
+    pub gravity: f64,
+    /// Floating or fixed base.
+    pub base: Base,
+    /// Joint coordinate names, in the order of θ.
+    pub coordinates: Vec<String>,
+    /// Bodies in topological order (parents before children); `bodies[0]` is the root.
+    pub bodies: Vec<Body>,
+    /// Warnings raised while validating (for example a normalized axis).
+    pub warnings: Vec<String>,
+    /// Extra sections (`gait`, `aero`, `rig`, …) kept verbatim for other tools.
+    pub extra: Map<String, Value>,
+}
+
+impl Model {
+    /// Number of joint coordinates.
+    pub fn nj(&self) -> usize {
+        self.coordinates.len()
+    }
+
+    /// Number of generalized velocities (6 + NJ for a floating base).
+    pub fn nv(&self) -> usize {
+        match self.base {
+            Base::Floating => 6 + self.nj(),
+            Base::Fixed => self.nj(),
+        }
+    }
+
+    /// Velocity index of joint coordinate `c`.
+    pub fn velocity_index(&self, coordinate: usize) -> usize {
+        match self.base {
+            Base::Floating => 6 + coordinate,
+            Base::Fixed => coordinate,
+        }
+    }
+
+    /// Index of the body with this name.
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name == name)
+    }
+
+    /// Total mass of the tree.
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.mass).sum()
+    }
+
+    /// The dynamics part only, as canonical JSON (used to decide whether code must be regenerated).
+    pub fn dynamics_fingerprint(&self) -> String {
+        format!(
+            "{}|{}|{:?}|{:?}|{:?}",
+            self.name, self.gravity, self.base, self.coordinates, self.bodies
+        )
+    }
+}
+
+/// A rejected model file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelError {
+    /// File the model came from (or `<memory>`).
+    pub file: String,
+    /// Where in the model: `body 'arm_L'`, `body 'arm_L' joint 'm_L'`, `coordinates`, … or empty.
+    pub location: String,
+    /// The offending field, or empty.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if !self.location.is_empty() {
+            write!(f, ": {}", self.location)?;
+        }
+        if !self.field.is_empty() {
+            write!(f, ": field '{}'", self.field)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for ModelError {}
+
+/// Reads and validates a model file.
+pub fn load(path: &Path) -> Result<Model, ModelError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ModelError {
+        file: file.clone(),
+        location: String::new(),
+        field: String::new(),
+        message: format!("cannot read file: {e}"),
+    })?;
+    parse(&text, &file)
+}
+
+/// Parses and validates model JSON. `file` is used in error messages only.
+pub fn parse(text: &str, file: &str) -> Result<Model, ModelError> {
+    let value: Value = serde_json::from_str(text).map_err(|e| ModelError {
+        file: file.to_string(),
+        location: format!("line {}, column {}", e.line(), e.column()),
+        field: String::new(),
+        message: format!("malformed JSON: {e}"),
+    })?;
+    Parser {
+        file,
+        warnings: Vec::new(),
+    }
+    .model(&value)
+}
+
+/// Extra top-level sections that other tools read; the generator ignores them.
+pub const EXTRA_SECTIONS: &[&str] = &["description", "gait", "aero", "rig", "sensors"];
+
+const RUST_KEYWORDS: &[&str] = &[
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
+    "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true", "type",
+    "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "union", "core", "std",
+];
+
+/// True when `name` is a plain ASCII identifier that is safe to splice into generated Rust.
+pub fn is_safe_identifier(name: &str) -> bool {
+    let mut chars = name.chars();
+    let Some(first) = chars.next() else {
+        return false;
+    };
+    name.len() <= 64
+        && (first.is_ascii_alphabetic() || first == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && name != "_"
+        && !RUST_KEYWORDS.contains(&name)
+}
+
+struct Parser<'a> {
+    file: &'a str,
+    warnings: Vec<String>,
+}
+
+impl Parser<'_> {
+    fn err(&self, location: &str, field: &str, message: impl Into<String>) -> ModelError {
+        ModelError {
+            file: self.file.to_string(),
+            location: location.to_string(),
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn model(mut self, value: &Value) -> Result<Model, ModelError> {
+        let obj = value
+            .as_object()
+            .ok_or_else(|| self.err("", "", "the model must be a JSON object"))?;
+        let known = ["name", "gravity", "base", "coordinates", "bodies"];
+        let mut extra = Map::new();
+        for (key, v) in obj {
+            if EXTRA_SECTIONS.contains(&key.as_str()) {
+                extra.insert(key.clone(), v.clone());
+            } else if !known.contains(&key.as_str()) {
+                return Err(self.err(
+                    "",
+                    key,
+                    format!(
+                        "unknown field; expected one of {known:?} or an extra section {EXTRA_SECTIONS:?}"
+                    ),
+                ));
+            }
+        }
+        let name = self.identifier(obj, "", "name")?;
+        let gravity = self.number(obj, "", "gravity")?;
+        if gravity < 0.0 {
+            return Err(self.err("", "gravity", "must be non-negative (it acts along -e3)"));
+        }
+        let base = match self.string(obj, "", "base")? {
+            "floating" => Base::Floating,
+            "fixed" => Base::Fixed,
+            other => {
+                return Err(self.err(
+                    "",
+                    "base",
+                    format!("must be \"floating\" or \"fixed\", got {other:?}"),
+                ));
+            }
+        };
+        let coords_v = obj
+            .get("coordinates")
+            .ok_or_else(|| self.err("", "coordinates", "missing"))?
+            .as_array()
+            .ok_or_else(|| self.err("", "coordinates", "must be an array of names"))?;
+        let mut coordinates = Vec::new();
+        for c in coords_v {
+            let c = c
+                .as_str()
+                .ok_or_else(|| self.err("coordinates", "coordinates", "entries must be strings"))?;
+            self.check_identifier("coordinates", "coordinates", c)?;
+            if coordinates.iter().any(|x: &String| x == c) {
+                return Err(self.err(
+                    "coordinates",
+                    "coordinates",
+                    format!("duplicate coordinate '{c}'"),
+                ));
+            }
+            coordinates.push(c.to_string());
+        }
+        let bodies_v = obj
+            .get("bodies")
+            .ok_or_else(|| self.err("", "bodies", "missing"))?
+            .as_array()
+            .ok_or_else(|| self.err("", "bodies", "must be an array"))?;
+        if bodies_v.is_empty() {
+            return Err(self.err("", "bodies", "must hold at least the root body"));
+        }
+        let raw: Vec<RawBody> = bodies_v
+            .iter()
+            .enumerate()
+            .map(|(i, b)| self.body(i, b, &coordinates))
+            .collect::<Result<_, _>>()?;
+        let bodies = self.order(raw)?;
+        // Every coordinate is driven by exactly one joint.
+        let mut used = vec![None::<String>; coordinates.len()];
+        for b in &bodies {
+            for j in &b.joints {
+                if let Some(other) = &used[j.coordinate] {
+                    return Err(self.err(
+                        &format!("body '{}' joint '{}'", b.name, j.name),
+                        "name",
+                        format!("joint name already used by body '{other}'"),
+                    ));
+                }
+                used[j.coordinate] = Some(b.name.clone());
+            }
+        }
+        if let Some(i) = used.iter().position(Option::is_none) {
+            return Err(self.err(
+                "coordinates",
+                "coordinates",
+                format!(
+                    "coordinate '{}' is not the name of any joint",
+                    coordinates[i]
+                ),
+            ));
+        }
+        Ok(Model {
+            name,
+            gravity,
+            base,
+            coordinates,
+            bodies,
+            warnings: self.warnings,
+            extra,
+        })
+    }
+
+    fn body(&mut self, index: usize, v: &Value, coords: &[String]) -> Result<RawBody, ModelError> {
+        let anon = format!("body #{index}");
+        let obj = v
+            .as_object()
+            .ok_or_else(|| self.err(&anon, "", "must be a JSON object"))?;
+        let name = self.identifier(obj, &anon, "name")?;
+        let loc = format!("body '{name}'");
+        let root = index == 0;
+        let allowed = [
+            "name", "parent", "origin", "joints", "mass", "com", "inertia",
+        ];
+        for key in obj.keys() {
+            if !allowed.contains(&key.as_str()) {
+                return Err(self.err(
+                    &loc,
+                    key,
+                    format!("unknown field; expected one of {allowed:?}"),
+                ));
+            }
+        }
+        let parent = match obj.get("parent") {
+            None | Some(Value::Null) => None,
+            Some(Value::String(p)) => Some(p.clone()),
+            Some(_) => return Err(self.err(&loc, "parent", "must be a body name")),
+        };
+        if root && parent.is_some() {
+            return Err(self.err(
+                &loc,
+                "parent",
+                "the first body is the root and has no parent",
+            ));
+        }
+        if !root && parent.is_none() {
+            return Err(self.err(
+                &loc,
+                "parent",
+                "missing; only the first body (the root) may omit it",
+            ));
+        }
+        let origin = match obj.get("origin") {
+            None => [0.0; 3],
+            Some(_) => self.vec3(obj, &loc, "origin")?,
+        };
+        let mut joints = Vec::new();
+        if let Some(jv) = obj.get("joints") {
+            let arr = jv
+                .as_array()
+                .ok_or_else(|| self.err(&loc, "joints", "must be an array"))?;
+            if root && !arr.is_empty() {
+                return Err(self.err(&loc, "joints", "the root body cannot have joints"));
+            }
+            for (k, j) in arr.iter().enumerate() {
+                joints.push(self.joint(&loc, k, j, coords)?);
+            }
+        }
+        let mass = self.number(obj, &loc, "mass")?;
+        if mass <= 0.0 {
+            return Err(self.err(&loc, "mass", format!("must be positive, got {mass}")));
+        }
+        let com = self.vec3(obj, &loc, "com")?;
+        let inertia = self.inertia(obj, &loc)?;
+        Ok(RawBody {
+            body: Body {
+                name,
+                parent: None,
+                origin,
+                joints,
+                mass,
+                com,
+                inertia,
+            },
+            parent,
+        })
+    }
+
+    fn joint(
+        &mut self,
+        body: &str,
+        k: usize,
+        v: &Value,
+        coords: &[String],
+    ) -> Result<Joint, ModelError> {
+        let anon = format!("{body} joint #{k}");
+        let obj = v
+            .as_object()
+            .ok_or_else(|| self.err(&anon, "", "must be a JSON object"))?;
+        let name = self.identifier(obj, &anon, "name")?;
+        let loc = format!("{body} joint '{name}'");
+        for key in obj.keys() {
+            if key != "name" && key != "axis" {
+                return Err(self.err(&loc, key, "unknown field; expected \"name\" or \"axis\""));
+            }
+        }
+        let axis = self.vec3(obj, &loc, "axis")?;
+        let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+        if !(norm > 1e-12) || !norm.is_finite() {
+            return Err(self.err(&loc, "axis", "must be a non-zero vector"));
+        }
+        if (norm - 1.0).abs() > 1e-12 {
+            self.warnings.push(format!(
+                "{}: {loc}: field 'axis': normalized from length {norm}",
+                self.file
+            ));
+        }
+        let coordinate = coords.iter().position(|c| *c == name).ok_or_else(|| {
+            self.err(
+                &loc,
+                "name",
+                "joint is missing from the model's 'coordinates' list",
+            )
+        })?;
+        Ok(Joint {
+            name,
+            axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
+            coordinate,
+        })
+    }
+
+    fn inertia(&self, obj: &Map<String, Value>, loc: &str) -> Result<[[f64; 3]; 3], ModelError> {
+        let v = obj
+            .get("inertia")
+            .ok_or_else(|| self.err(loc, "inertia", "missing"))?;
+        let i = match v {
+            Value::Array(_) => {
+                let d = self.vec3(obj, loc, "inertia")?;
+                [[d[0], 0.0, 0.0], [0.0, d[1], 0.0], [0.0, 0.0, d[2]]]
+            }
+            Value::Object(m) => {
+                let keys = ["xx", "yy", "zz", "xy", "xz", "yz"];
+                for key in m.keys() {
+                    if !keys.contains(&key.as_str()) {
+                        return Err(self.err(
+                            loc,
+                            &format!("inertia.{key}"),
+                            format!("unknown component; expected one of {keys:?}"),
+                        ));
+                    }
+                }
+                let g = |k: &str| -> Result<f64, ModelError> {
+                    let field = format!("inertia.{k}");
+                    let x = m
+                        .get(k)
+                        .ok_or_else(|| self.err(loc, &field, "missing"))?
+                        .as_f64()
+                        .ok_or_else(|| self.err(loc, &field, "must be a number"))?;
+                    if !x.is_finite() {
+                        return Err(self.err(loc, &field, "must be finite"));
+                    }
+                    Ok(x)
+                };
+                let (xx, yy, zz) = (g("xx")?, g("yy")?, g("zz")?);
+                let (xy, xz, yz) = (g("xy")?, g("xz")?, g("yz")?);
+                [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]
+            }
+            _ => {
+                return Err(self.err(
+                    loc,
+                    "inertia",
+                    "must be [Ixx, Iyy, Izz] or {\"xx\",\"yy\",\"zz\",\"xy\",\"xz\",\"yz\"}",
+                ));
+            }
+        };
+        check_inertia(&i).map_err(|m| self.err(loc, "inertia", m))?;
+        Ok(i)
+    }
+
+    fn order(&self, raw: Vec<RawBody>) -> Result<Vec<Body>, ModelError> {
+        for (i, b) in raw.iter().enumerate() {
+            if raw[..i].iter().any(|o| o.body.name == b.body.name) {
+                return Err(self.err(
+                    &format!("body '{}'", b.body.name),
+                    "name",
+                    "duplicate body name",
+                ));
+            }
+            if let Some(p) = &b.parent
+                && !raw.iter().any(|o| &o.body.name == p)
+            {
+                return Err(self.err(
+                    &format!("body '{}'", b.body.name),
+                    "parent",
+                    format!("no body is named '{p}'"),
+                ));
+            }
+        }
+        // Topological order from the root; whatever is left over is on a cycle.
+        let mut out: Vec<Body> = Vec::with_capacity(raw.len());
+        let mut placed = vec![false; raw.len()];
+        placed[0] = true;
+        out.push(raw[0].body.clone());
+        loop {
+            let mut progress = false;
+            for (i, b) in raw.iter().enumerate() {
+                if placed[i] {
+                    continue;
+                }
+                if let Some(p) = out.iter().position(|o| Some(&o.name) == b.parent.as_ref()) {
+                    let mut body = b.body.clone();
+                    body.parent = Some(p);
+                    out.push(body);
+                    placed[i] = true;
+                    progress = true;
+                }
+            }
+            if !progress {
+                break;
+            }
+        }
+        if let Some(i) = placed.iter().position(|p| !p) {
+            return Err(self.err(
+                &format!("body '{}'", raw[i].body.name),
+                "parent",
+                "the parent chain forms a cycle and never reaches the root",
+            ));
+        }
+        Ok(out)
+    }
+
+    fn string<'v>(
+        &self,
+        obj: &'v Map<String, Value>,
+        loc: &str,
+        field: &str,
+    ) -> Result<&'v str, ModelError> {
+        obj.get(field)
+            .ok_or_else(|| self.err(loc, field, "missing"))?
+            .as_str()
+            .ok_or_else(|| self.err(loc, field, "must be a string"))
+    }
+
+    fn identifier(
+        &self,
+        obj: &Map<String, Value>,
+        loc: &str,
+        field: &str,
+    ) -> Result<String, ModelError> {
+        let s = self.string(obj, loc, field)?;
+        self.check_identifier(loc, field, s)?;
+        Ok(s.to_string())
+    }
+
+    fn check_identifier(&self, loc: &str, field: &str, s: &str) -> Result<(), ModelError> {
+        if is_safe_identifier(s) {
+            Ok(())
+        } else {
+            Err(self.err(
+                loc,
+                field,
+                format!(
+                    "{s:?} is not a safe identifier (ASCII letter or '_' first, then letters, digits, '_'; at most 64; no Rust keyword)"
+                ),
+            ))
+        }
+    }
+
+    fn number(&self, obj: &Map<String, Value>, loc: &str, field: &str) -> Result<f64, ModelError> {
+        let x = obj
+            .get(field)
+            .ok_or_else(|| self.err(loc, field, "missing"))?
+            .as_f64()
+            .ok_or_else(|| self.err(loc, field, "must be a number"))?;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(loc, field, "must be finite"))
+        }
+    }
+
+    fn vec3(
+        &self,
+        obj: &Map<String, Value>,
+        loc: &str,
+        field: &str,
+    ) -> Result<[f64; 3], ModelError> {
+        let arr = obj
+            .get(field)
+            .ok_or_else(|| self.err(loc, field, "missing"))?
+            .as_array()
+            .ok_or_else(|| self.err(loc, field, "must be an array of 3 numbers"))?;
+        if arr.len() != 3 {
+            return Err(self.err(
+                loc,
+                field,
+                format!("must have 3 numbers, got {}", arr.len()),
+            ));
+        }
+        let mut out = [0.0; 3];
+        for (o, x) in out.iter_mut().zip(arr) {
+            *o = x
+                .as_f64()
+                .ok_or_else(|| self.err(loc, field, "entries must be numbers"))?;
+            if !o.is_finite() {
+                return Err(self.err(loc, field, "entries must be finite"));
+            }
+        }
+        Ok(out)
+    }
+}
+
+struct RawBody {
+    body: Body,
+    parent: Option<String>,
+}
+
+/// Checks that a symmetric inertia is physical: finite, positive definite, and its principal
+/// moments obey the triangle inequality.
+fn check_inertia(i: &[[f64; 3]; 3]) -> Result<(), String> {
+    if i.iter().flatten().any(|x| !x.is_finite()) {
+        return Err("must be finite".into());
+    }
+    let (xx, yy, zz) = (i[0][0], i[1][1], i[2][2]);
+    let (xy, xz, yz) = (i[0][1], i[0][2], i[1][2]);
+    // Sylvester's criterion for positive definiteness.
+    let m2 = xx * yy - xy * xy;
+    let det = xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz) + xz * (xy * yz - yy * xz);
+    if !(xx > 0.0 && m2 > 0.0 && det > 0.0) {
+        return Err("must be positive definite (all principal moments > 0)".into());
+    }
+    let p = principal_moments(i);
+    let tol = 1e-9 * (p[0] + p[1] + p[2]);
+    for k in 0..3 {
+        let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+        if a > b + c + tol {
+            return Err(format!(
+                "violates the triangle inequality: principal moment {a:e} > {b:e} + {c:e}"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Eigenvalues of a symmetric 3×3 matrix (closed form).
+fn principal_moments(a: &[[f64; 3]; 3]) -> [f64; 3] {
+    let p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    if p1 == 0.0 {
+        return [a[0][0], a[1][1], a[2][2]];
+    }
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let mut b = [[0.0; 3]; 3];
+    for r in 0..3 {
+        for c in 0..3 {
+            b[r][c] = (a[r][c] - if r == c { q } else { 0.0 }) / p;
+        }
+    }
+    let det_b = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
+        - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
+        + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
+    let phi = (det_b / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let e1 = q + 2.0 * p * phi.cos();
+    let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    [e1, 3.0 * q - e1 - e3, e3]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn aerobat() -> String {
+        std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../models/aerobat.json"
+        ))
+        .expect("the shipped model exists")
+    }
+
+    #[test]
+    fn aerobat_parses() {
+        let m = parse(&aerobat(), "aerobat.json").expect("valid");
+        assert_eq!(m.nv(), 14);
+        assert_eq!(m.bodies.len(), 5);
+        assert!((m.total_mass() - 0.030).abs() < 1e-12);
+        assert!(m.warnings.is_empty());
+    }
+
+    #[test]
+    fn principal_moments_of_rotated_diagonal() {
+        let p = principal_moments(&[[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 5.0]]);
+        let mut s = p;
+        s.sort_by(f64::total_cmp);
+        assert!(
+            (s[0] - 1.0).abs() < 1e-12 && (s[1] - 3.0).abs() < 1e-12 && (s[2] - 5.0).abs() < 1e-12
+        );
+    }
+}

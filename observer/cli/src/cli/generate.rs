@@ -1,0 +1,70 @@
+//! `aerobat generate`: simulate the rig over the condition grid, one log per condition plus
+//! `manifest.json` (DESIGN §6).
+
+use super::CliResult;
+use sim::{GenerateOptions, Grid, RigKind, aerobat_model, generate_grid};
+use std::path::PathBuf;
+
+/// Arguments of `aerobat generate`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Output directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Condition grid, e.g. `f=2.5,3:wind=0.5,1:pitch=0,-10`; omitted keys keep the model's
+    /// `rig.grid` (default 4 × 4 × 5 = 80 conditions).
+    #[arg(long)]
+    pub grid: Option<String>,
+    /// Seconds per condition (default: the model's `rig.seconds`).
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Base seed of the sensor noise (default: the model's `sensors.seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Ideal sensors: no load-cell noise, exact encoders.
+    #[arg(long)]
+    pub noise_free: bool,
+    /// Simulate free flight instead of the tethered rig (no load cell columns).
+    #[arg(long)]
+    pub free_flight: bool,
+    /// Model file with the Aerobat's dynamics and its own gait/aero/rig/sensors sections
+    /// (default: the built-in models/aerobat.json).
+    #[arg(long)]
+    pub model_file: Option<PathBuf>,
+}
+
+/// Runs `aerobat generate`.
+pub fn run(args: Args) -> CliResult {
+    let model = match &args.model_file {
+        Some(p) => model::load(p)?,
+        None => aerobat_model()?,
+    };
+    let mut opts = GenerateOptions::from_model(&model, args.out.clone())?;
+    if let Some(spec) = &args.grid {
+        opts.grid = Grid::parse(spec, &opts.grid)?;
+    }
+    if let Some(s) = args.seconds {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(format!("--seconds: must be positive, got {s}").into());
+        }
+        opts.seconds = s;
+    }
+    if let Some(seed) = args.seed {
+        opts.seed = seed;
+    }
+    opts.noise_free = args.noise_free;
+    if args.free_flight {
+        opts.rig = RigKind::Free;
+    }
+    let t0 = std::time::Instant::now();
+    let manifest = generate_grid(&model, &opts, &super::Bar::new("generate", "conditions"))?;
+    let samples: usize = manifest.conditions.iter().map(|c| c.samples).sum();
+    eprintln!(
+        "wrote {} logs ({} samples) and manifest.json to {} in {:.1} s",
+        manifest.conditions.len(),
+        samples,
+        args.out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,166 @@
+//! Input features of the regression, computed from a log's columns (DESIGN §7).
+
+use std::f64::consts::TAU;
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use super::Error;
+use observer::log::Log;
+
+/// Which inputs the network sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FeatureSet {
+    /// The paper's five: left and right plunge angle, frequency, pitch, wind.
+    Paper,
+    /// Crank phase φ = 2π f t as sin φ, cos φ, sin 2φ, cos 2φ, plus frequency, pitch, wind.
+    Phase,
+}
+
+const PAPER: [&str; 5] = ["q_p_L", "q_p_R", "freq_hz", "pitch_deg", "wind_mps"];
+const PHASE: [&str; 7] = [
+    "sin_phi",
+    "cos_phi",
+    "sin_2phi",
+    "cos_2phi",
+    "freq_hz",
+    "pitch_deg",
+    "wind_mps",
+];
+
+impl FeatureSet {
+    /// Both sets, in report order.
+    pub const ALL: [FeatureSet; 2] = [FeatureSet::Paper, FeatureSet::Phase];
+
+    /// The name used on the command line and in model files.
+    pub fn name(self) -> &'static str {
+        match self {
+            FeatureSet::Paper => "paper",
+            FeatureSet::Phase => "phase",
+        }
+    }
+
+    /// Names of the inputs, in network order. `paper` names are log columns; the `phase`
+    /// set's first four are derived from `t` and `freq_hz`.
+    pub fn inputs(self) -> &'static [&'static str] {
+        match self {
+            FeatureSet::Paper => &PAPER,
+            FeatureSet::Phase => &PHASE,
+        }
+    }
+
+    /// Number of inputs.
+    pub fn len(self) -> usize {
+        self.inputs().len()
+    }
+
+    /// Always false: every set has inputs (here for clippy's `len_without_is_empty`).
+    pub fn is_empty(self) -> bool {
+        false
+    }
+
+    /// Log columns the set reads.
+    pub fn required_columns(self) -> &'static [&'static str] {
+        match self {
+            FeatureSet::Paper => &PAPER,
+            FeatureSet::Phase => &["t", "freq_hz", "pitch_deg", "wind_mps"],
+        }
+    }
+}
+
+impl fmt::Display for FeatureSet {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for FeatureSet {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "paper" => Ok(FeatureSet::Paper),
+            "phase" => Ok(FeatureSet::Phase),
+            _ => Err(Error::new(format!(
+                "unknown feature set '{s}' (expected 'paper' or 'phase')"
+            ))),
+        }
+    }
+}
+
+/// Feature rows of one log: `rows × set.len()`, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Features {
+    /// The set these rows follow.
+    pub set: FeatureSet,
+    /// Row-major values.
+    pub data: Vec<f64>,
+}
+
+impl Features {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.data.len() / self.set.len()
+    }
+
+    /// Row `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let n = self.set.len();
+        &self.data[i * n..(i + 1) * n]
+    }
+}
+
+/// Writes the features of one sample into `out` (`set.len()` values) from the raw values;
+/// allocation-free, for streaming use. `q_p` = (left, right) plunge angle in rad, `t` in s.
+pub fn feature_row(
+    set: FeatureSet,
+    q_p: (f64, f64),
+    t: f64,
+    freq_hz: f64,
+    pitch_deg: f64,
+    wind_mps: f64,
+    out: &mut [f64],
+) {
+    match set {
+        FeatureSet::Paper => {
+            out[..5].copy_from_slice(&[q_p.0, q_p.1, freq_hz, pitch_deg, wind_mps]);
+        }
+        FeatureSet::Phase => {
+            // φ = 2π f t (DESIGN §6): the log's time origin is the gait's phase origin.
+            let phi = TAU * freq_hz * t;
+            let (s1, c1) = phi.sin_cos();
+            // Double-angle identities: exact harmonics without a second sin_cos.
+            let (s2, c2) = (2.0 * s1 * c1, c1 * c1 - s1 * s1);
+            out[..7].copy_from_slice(&[s1, c1, s2, c2, freq_hz, pitch_deg, wind_mps]);
+        }
+    }
+}
+
+/// The features of every sample of `log`. Fails naming the missing column.
+pub fn features_from_log(log: &Log, set: FeatureSet) -> Result<Features, Error> {
+    let col = |name: &str| {
+        log.require(name)
+            .map_err(|e| Error::new(format!("features '{set}': {e}")))
+    };
+    let f = col("freq_hz")?;
+    let pitch = col("pitch_deg")?;
+    let wind = col("wind_mps")?;
+    let n = log.len();
+    let mut data = vec![0.0; n * set.len()];
+    match set {
+        FeatureSet::Paper => {
+            let (l, r) = (col("q_p_L")?, col("q_p_R")?);
+            for (i, out) in data.chunks_exact_mut(set.len()).enumerate() {
+                feature_row(set, (l[i], r[i]), 0.0, f[i], pitch[i], wind[i], out);
+            }
+        }
+        FeatureSet::Phase => {
+            let t = col("t")?;
+            for (i, out) in data.chunks_exact_mut(set.len()).enumerate() {
+                feature_row(set, (0.0, 0.0), t[i], f[i], pitch[i], wind[i], out);
+            }
+        }
+    }
+    Ok(Features { set, data })
+}
