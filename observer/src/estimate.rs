@@ -85,6 +85,17 @@ pub enum Mode {
     Joints,
 }
 
+impl Mode {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Free => "free",
+            Mode::LoadCell => "loadcell",
+            Mode::Joints => "joints",
+        }
+    }
+}
+
 impl std::str::FromStr for Mode {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -406,7 +417,9 @@ impl CopFit {
     }
 }
 
-/// Uniform sample interval of a log's `t` column (checked to 1 %).
+/// Uniform sample interval of a log's `t` column: the median interval, with every interval
+/// checked against it to 1 %. An error names the line of the row that ends the bad interval
+/// (the header is line 1, sample k is line k + 2).
 pub fn sample_interval(log: &Log) -> Result<f64, LogError> {
     let t = log.require("t")?;
     if t.len() < 2 {
@@ -414,24 +427,68 @@ pub fn sample_interval(log: &Log) -> Result<f64, LogError> {
             file: "<log>".into(),
             line: None,
             column: Some("t".into()),
-            message: "at least two samples are needed".into(),
+            message: format!("at least two samples are needed, the log has {}", t.len()),
         });
     }
-    let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    // The median, not the mean: one gap must not shift the reference and be reported at
+    // the first row instead of its own.
+    let mut dts: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let mid = dts.len() / 2;
+    let (_, &mut h, _) = dts.select_nth_unstable_by(mid, f64::total_cmp);
     for (i, w) in t.windows(2).enumerate() {
         let dt = w[1] - w[0];
-        if (dt - h).abs() > 0.01 * h {
+        if !((dt - h).abs() <= 0.01 * h) {
             return Err(LogError {
                 file: "<log>".into(),
                 line: Some(i + 3),
                 column: Some("t".into()),
                 message: format!(
-                    "sampling is not uniform: interval {dt:e} s differs from the mean {h:e} s by more than 1 %"
+                    "sampling is not uniform: interval {dt:e} s differs from the median {h:e} s by more than 1 %"
                 ),
             });
         }
     }
     Ok(h)
+}
+
+/// Longest half window of the zero-phase velocity filter (s): the filter costs O(window) per
+/// sample, and ±1 s already spans several wingbeats.
+pub const MAX_ZERO_PHASE_HALF_WINDOW_S: f64 = 1.0;
+
+/// Things in a log that do not stop the estimate but probably make it wrong, one sentence
+/// each: the condition columns change in mid-log, or the log does not look like a `mode` log
+/// (free flight on a clamped body, tethered modes on a moving base).
+pub fn warnings(log: &Log, mode: Mode) -> Vec<String> {
+    let mut out = Vec::new();
+    for c in ["freq_hz", "wind_mps", "pitch_deg"] {
+        if let Some(v) = log.column(c)
+            && let Some(k) = v.iter().position(|&x| x != v[0])
+        {
+            out.push(format!(
+                "column '{c}' changes at line {} ({} → {}): one log should hold one condition",
+                k + 2,
+                v[0],
+                v[k]
+            ));
+        }
+    }
+    let moving = ["vx", "vy", "vz", "wx", "wy", "wz"]
+        .iter()
+        .filter_map(|c| log.column(c))
+        .any(|v| v.iter().any(|&x| x != 0.0));
+    match mode {
+        Mode::Free if !moving => out.push(
+            "--mode free on a log whose base never moves (a tethered rig?): the body rows then \
+             hold the clamp's wrench, not the aerodynamic force; use --mode loadcell or joints"
+                .into(),
+        ),
+        Mode::LoadCell | Mode::Joints if moving => out.push(format!(
+            "--mode {} on a log whose base moves (free flight?): use --mode free",
+            mode.name()
+        )),
+        _ => {}
+    }
+    out
 }
 
 /// [`estimate_log`] for any floating-base compiled model `D` of `model`.
@@ -476,9 +533,13 @@ where
             .map(|c| col(&qd_column(c)))
             .collect::<Result<_, _>>()?,
         Velocity::ZeroPhase { half_window_s } => {
-            if !(half_window_s.is_finite() && half_window_s > 0.0) {
+            if !(half_window_s.is_finite()
+                && half_window_s > 0.0
+                && half_window_s <= MAX_ZERO_PHASE_HALF_WINDOW_S)
+            {
                 return Err(format!(
-                    "zero-phase velocity: the half window must be positive, got {half_window_s} s"
+                    "zero-phase velocity: the half window must be in (0, \
+                     {MAX_ZERO_PHASE_HALF_WINDOW_S}] s, got {half_window_s} s"
                 )
                 .into());
             }
@@ -520,6 +581,12 @@ where
             SVector::<f64, NV>::from_fn(|i, _| if i < 6 { base[12 + i][k] } else { qd[i - 6][k] });
         (cfg, v)
     };
+    // Every rotation is checked up front, to the tolerance of `aerobat dynamics`: R = 0, 2I or
+    // a reflection would otherwise give plausible-looking forces.
+    for k in 0..n {
+        rbd::kinematics::check_rotation(&config(k).0.rotation)
+            .map_err(|e| format!("log line {}: columns 'r00'..'r22': {e}", k + 2))?;
+    }
     let mut residuals = Vec::with_capacity(n);
     let mut held = SVector::<f64, NV>::zeros();
     for k in 0..n {
@@ -550,6 +617,14 @@ where
         torque: Vec::with_capacity(n),
     };
     for (k, r) in residuals.iter().enumerate() {
+        if let Some(i) = r.iter().position(|x| !x.is_finite()) {
+            return Err(format!(
+                "log line {}: the estimate is not finite (residual channel {i}): the inputs \
+                 overflow f64",
+                k + 2
+            )
+            .into());
+        }
         match cop.as_mut() {
             None => {
                 out.force.push([r[3], r[4], r[5]]);

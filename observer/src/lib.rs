@@ -3,7 +3,8 @@
 //! - [`momentum`]: the generalized-momentum observer over the compiled dynamics of `generated`;
 //! - [`estimate`]: its three modes over a whole log (free flight, load cell, joints only);
 //! - [`filters`]: the offline velocity filter the modes apply to logged angles;
-//! - [`log`]: the CSV log format, its reader and writer, and the one atomic file writer;
+//! - [`log`]: the CSV log format, its reader and writer;
+//! - [`output`]: the one atomic file writer, and the refusal to overwrite an input;
 //! - [`progress`]: the small trait through which libraries report progress.
 //!
 //! This crate depends only on the model description (`model`), the kinematics (`rbd`) and the
@@ -15,6 +16,7 @@ pub mod estimate;
 pub mod filters;
 pub mod log;
 pub mod momentum;
+pub mod output;
 pub mod progress;
 
 /// The Aerobat model file that `generated::aerobat` was compiled from, embedded in the binary

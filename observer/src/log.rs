@@ -18,8 +18,7 @@
 
 use std::collections::HashMap;
 use std::fmt;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Name of the time column (s).
 pub const TIME: &str = "t";
@@ -337,7 +336,7 @@ impl Log {
     /// Reads a log and validates every column strictly: a `t` column is required, every
     /// column must hold finite numbers (see the module documentation for all rules).
     pub fn read(path: &Path) -> Result<Log, LogError> {
-        read_impl(path, &[TIME.to_string()], true)
+        read_impl(path, &[TIME.to_string()], Strictness::All)
     }
 
     /// Reads a log that must contain the `required` columns (e.g. from
@@ -346,28 +345,56 @@ impl Log {
     /// non-number (for example a text column of a real rig) is dropped and reported in
     /// [`Log::ignored`] instead of failing the read.
     pub fn read_with(path: &Path, required: &[String]) -> Result<Log, LogError> {
-        read_impl(path, required, false)
+        read_impl(path, required, Strictness::KeepValid)
+    }
+
+    /// The column names of a log's header line (trimmed), without reading the rest.
+    pub fn header(path: &Path) -> Result<Vec<String>, LogError> {
+        let file = path.display().to_string();
+        let f = std::fs::File::open(path)
+            .map_err(|e| LogError::new(&file, None, None, format!("cannot read file: {e}")))?;
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(true)
+            .from_reader(std::io::BufReader::new(f));
+        let header = reader
+            .byte_headers()
+            .map_err(|e| LogError::new(&file, Some(1), None, format!("malformed header: {e}")))?;
+        Ok(header
+            .iter()
+            .map(|h| String::from_utf8_lossy(h.trim_ascii()).into_owned())
+            .collect())
+    }
+
+    /// Reads only the `required` columns (and `t`) of a log, strictly; every other column is
+    /// skipped without being stored. This is what the estimator commands use: memory is
+    /// 8 bytes × rows × required columns, whatever else the log holds, and the file itself is
+    /// streamed, never held in memory.
+    pub fn read_only(path: &Path, required: &[String]) -> Result<Log, LogError> {
+        read_impl(path, required, Strictness::OnlyRequired)
     }
 
     /// Writes the log as CSV: a temp file in the same directory, fsync, then rename, so readers
     /// never see a partial file. Values use shortest round-trip formatting (bit-exact).
     pub fn write_atomic(&self, path: &Path) -> std::io::Result<()> {
-        let mut text = String::with_capacity(16 * (self.len + 1) * self.columns.len().max(1));
-        text.push_str(&self.columns.join(","));
-        text.push('\n');
-        let mut buf = String::new();
-        for r in 0..self.len {
-            for (c, col) in self.data.iter().enumerate() {
-                if c > 0 {
-                    text.push(',');
-                }
+        // Streamed row by row: the text of a large log is never held in memory at once.
+        crate::output::write_atomic_with(path, |w| {
+            w.write_all(self.columns.join(",").as_bytes())?;
+            w.write_all(b"\n")?;
+            let mut buf = String::new();
+            for r in 0..self.len {
                 buf.clear();
-                format_f64(col[r], &mut buf);
-                text.push_str(&buf);
+                for (c, col) in self.data.iter().enumerate() {
+                    if c > 0 {
+                        buf.push(',');
+                    }
+                    format_f64(col[r], &mut buf);
+                }
+                buf.push('\n');
+                w.write_all(buf.as_bytes())?;
             }
-            text.push('\n');
-        }
-        write_atomic(path, text.as_bytes())
+            Ok(())
+        })
     }
 }
 
@@ -385,39 +412,7 @@ pub fn format_f64(x: f64, out: &mut String) {
     };
 }
 
-/// Writes `bytes` to `path` atomically: a uniquely named temp file in the same directory,
-/// flushed and synced, then renamed over `path`. The temp file is removed on failure.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let name = path.file_name().ok_or_else(|| {
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!("{}: not a file path", path.display()),
-        )
-    })?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let tmp = dir.join(format!(
-        ".{}.tmp.{}.{}",
-        name.to_string_lossy(),
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
+pub use crate::output::write_atomic;
 
 fn check_name(name: &str, file: &str, line: Option<usize>) -> Result<(), LogError> {
     if name.is_empty() {
@@ -462,32 +457,73 @@ fn check_column(name: &str, col: &[f64], file: &str) -> Result<(), LogError> {
 }
 
 /// How a column fared while reading.
+/// Largest number of rows reserved up front from the file size (the columns still grow past
+/// it for a longer file): 2^24 rows, 40 minutes at 7 kHz.
+const MAX_RESERVE_ROWS: usize = 1 << 24;
+
 enum Slot {
     /// Values so far (validated).
     Ok(Vec<f64>),
+    /// Not read (a non-required column of [`Log::read_only`]).
+    Skipped,
     /// Dropped (non-required column with a bad value); the reason is in `ignored`.
     Dropped,
 }
 
-fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogError> {
+/// Which columns a read validates and keeps.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Strictness {
+    /// Every column must hold finite numbers.
+    All,
+    /// Required columns strictly; others are kept while they hold finite numbers.
+    KeepValid,
+    /// Required columns strictly; others are skipped.
+    OnlyRequired,
+}
+
+/// A reader that remembers the last byte it passed on (a file's last byte tells a truncated
+/// last line) and whether anything but white space went through.
+struct Tail<R> {
+    inner: R,
+    last: Option<u8>,
+    content: bool,
+}
+
+impl<R: std::io::Read> std::io::Read for Tail<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        if n > 0 {
+            self.last = Some(buf[n - 1]);
+            self.content |= buf[..n].iter().any(|b| !b.is_ascii_whitespace());
+        }
+        Ok(n)
+    }
+}
+
+fn read_impl(path: &Path, required: &[String], mode: Strictness) -> Result<Log, LogError> {
     let file = path.display().to_string();
     let err = |line: Option<usize>, column: Option<&str>, message: String| {
         LogError::new(&file, line, column, message)
     };
-    let bytes =
-        std::fs::read(path).map_err(|e| err(None, None, format!("cannot read file: {e}")))?;
-    if bytes.iter().all(|b| b.is_ascii_whitespace()) {
-        return Err(err(Some(1), None, "empty file: no header row".into()));
-    }
+    let f =
+        std::fs::File::open(path).map_err(|e| err(None, None, format!("cannot read file: {e}")))?;
+    let file_len = f.metadata().map(|m| m.len()).unwrap_or(0);
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true) // field counts are checked here, to report the line
-        .from_reader(bytes.as_slice());
+        .from_reader(Tail {
+            inner: std::io::BufReader::with_capacity(1 << 16, f),
+            last: None,
+            content: false,
+        });
 
     let header = reader
         .byte_headers()
         .map_err(|e| err(Some(1), None, format!("malformed header: {e}")))?
         .clone();
+    if !reader.get_ref().content {
+        return Err(err(Some(1), None, "empty file: no header row".into()));
+    }
     let mut names = Vec::with_capacity(header.len());
     let mut index: HashMap<String, usize> = HashMap::with_capacity(header.len());
     for field in header.iter() {
@@ -511,10 +547,20 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
     }
     let is_strict: Vec<bool> = names
         .iter()
-        .map(|n| strict || n == TIME || required.contains(n))
+        .map(|n| mode == Strictness::All || n == TIME || required.contains(n))
         .collect();
     let t_index = index.get(TIME).copied();
-    let mut slots: Vec<Slot> = names.iter().map(|_| Slot::Ok(Vec::new())).collect();
+    let mut slots: Vec<Slot> = is_strict
+        .iter()
+        .map(|&keep| {
+            if keep || mode != Strictness::OnlyRequired {
+                Slot::Ok(Vec::new())
+            } else {
+                Slot::Skipped
+            }
+        })
+        .collect();
+    let mut reserved = false;
     let mut ignored = Vec::new();
     let mut prev_t: Option<f64> = None;
     let mut last_line = None;
@@ -543,6 +589,19 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
             ));
         }
         last_line = line;
+        if !reserved {
+            // Room for the whole file at this row's length (+10 %), so that the columns do
+            // not double past it while they grow (a doubling holds up to 2× the data).
+            reserved = true;
+            let row_bytes = record.as_slice().len() as u64 + record.len() as u64;
+            let rows = (file_len / row_bytes.max(1)) as usize;
+            let rows = (rows + rows / 10 + 16).min(MAX_RESERVE_ROWS);
+            for slot in &mut slots {
+                if let Slot::Ok(v) = slot {
+                    v.reserve_exact(rows);
+                }
+            }
+        }
         for (c, field) in record.iter().enumerate() {
             let Slot::Ok(values) = &mut slots[c] else {
                 continue;
@@ -584,7 +643,7 @@ fn read_impl(path: &Path, required: &[String], strict: bool) -> Result<Log, LogE
     }
     // A file cut inside its last number still has the right field count; the missing line
     // ending is what gives it away. Every writer of this format ends lines with a newline.
-    if !matches!(bytes.last(), Some(b'\n' | b'\r')) {
+    if !matches!(reader.get_ref().last, Some(b'\n' | b'\r')) {
         return Err(err(
             last_line,
             names.last().map(String::as_str),
@@ -632,6 +691,7 @@ fn parse_field(field: &[u8]) -> Result<f64, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     fn tmpdir(tag: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("observer-log-{tag}-{}", std::process::id()));

@@ -319,9 +319,8 @@ fn run() -> Result<(), String> {
     print_table(&rows);
     if let Some(path) = args.json {
         let text = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?;
-        let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+        observer::output::write_atomic(&path, text.as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     Ok(())
 }

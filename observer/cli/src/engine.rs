@@ -9,6 +9,29 @@ use model::Model;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use rbd::reference::{Data, Reference, State};
 
+/// The shipped model files, embedded: `(name, JSON)` for every model in `models/`.
+const BUILTIN_FILES: [(&str, &str); 4] = [
+    ("aerobat", observer::AEROBAT_JSON),
+    ("chain12", include_str!("../../../models/chain12.json")),
+    (
+        "double_pendulum",
+        include_str!("../../../models/double_pendulum.json"),
+    ),
+    (
+        "rigid_body",
+        include_str!("../../../models/rigid_body.json"),
+    ),
+];
+
+/// The embedded model file of a built-in model (what `bench` and `dynamics` use without a
+/// source tree).
+pub fn builtin_model_file(name: &str) -> Option<&'static str> {
+    BUILTIN_FILES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+}
+
 /// A model's dynamics, compiled or interpreted.
 pub enum Engine {
     /// Compiled code of a built-in model.
@@ -134,5 +157,24 @@ pub fn write_row_major(a: &DMatrix<f64>, out: &mut [f64]) {
         .map(|(k, x)| ((k % a.nrows(), k / a.nrows()), x))
     {
         out[i * n + j] = *x;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every compiled model has its file embedded, and the embedded file is the one it was
+    /// compiled from (same name and coordinates): a model added to `models/` without an
+    /// entry in `BUILTIN_FILES` fails here.
+    #[test]
+    fn every_compiled_model_has_its_file_embedded() {
+        for m in generated::models() {
+            let text = super::builtin_model_file(m.name)
+                .unwrap_or_else(|| panic!("model '{}' is not embedded", m.name));
+            let parsed = model::parse(text, m.name).expect("embedded model parses");
+            assert_eq!(parsed.name, m.name);
+            assert_eq!(parsed.nv(), m.nv);
+            let coords: Vec<&str> = parsed.coordinates.iter().map(String::as_str).collect();
+            assert_eq!(coords, m.coordinates);
+        }
     }
 }

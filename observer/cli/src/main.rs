@@ -37,6 +37,15 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    // Ctrl-C: delete the temporary files of the writes in flight, so that an interrupted run
+    // leaves no hidden partial files (the targets themselves are untouched until a rename).
+    if let Err(e) = ctrlc::set_handler(|| {
+        observer::output::remove_live_temporaries();
+        eprintln!("interrupted");
+        std::process::exit(130);
+    }) {
+        eprintln!("warning: no Ctrl-C handler ({e}); an interrupt may leave temporary files");
+    }
     let result = match cli.command {
         Command::Reproduce(a) => cli::reproduce::run(a),
         Command::Dynamics(a) => cli::dynamics::run(a),

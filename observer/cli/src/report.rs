@@ -22,65 +22,9 @@ pub const ESTIMATORS: [&str; 4] = [
     "regression_phase",
 ];
 
-/// An axis whose reference RMS is below this fraction of the largest axis's has no NRMSE.
-pub const DEGENERATE_FRACTION: f64 = 0.02;
-
-/// Pools squared errors over samples (all held-out conditions together) for one target.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ErrorAccumulator {
-    sum_sq_err: [f64; 3],
-    sum_sq_ref: [f64; 3],
-    n: usize,
-}
-
-impl ErrorAccumulator {
-    /// Adds one sample: the estimate and the reference it is scored against.
-    pub fn add(&mut self, estimate: &[f64; 3], reference: &[f64; 3]) {
-        for k in 0..3 {
-            let e = estimate[k] - reference[k];
-            self.sum_sq_err[k] += e * e;
-            self.sum_sq_ref[k] += reference[k] * reference[k];
-        }
-        self.n += 1;
-    }
-
-    /// Number of samples pooled.
-    pub fn len(&self) -> usize {
-        self.n
-    }
-
-    /// True when no sample was added.
-    pub fn is_empty(&self) -> bool {
-        self.n == 0
-    }
-
-    /// Root-mean-square error per axis (N); NaN when empty.
-    pub fn rmse(&self) -> [f64; 3] {
-        let n = self.n as f64;
-        self.sum_sq_err.map(|s| (s / n).sqrt())
-    }
-
-    /// RMS of the reference per axis (N).
-    pub fn reference_rms(&self) -> [f64; 3] {
-        let n = self.n as f64;
-        self.sum_sq_ref.map(|s| (s / n).sqrt())
-    }
-
-    /// RMSE over the RMS of the reference, per axis. `None` on an axis whose reference is
-    /// essentially zero (RMS below [`DEGENERATE_FRACTION`] of the largest axis's), where a
-    /// ratio would only measure noise: the symmetric gait's net lateral force Fy is such an axis.
-    pub fn nrmse(&self) -> [Option<f64>; 3] {
-        let rms = self.reference_rms();
-        let largest = rms.iter().copied().fold(0.0, f64::max);
-        let mut out = [None; 3];
-        for (k, o) in out.iter_mut().enumerate() {
-            if rms[k] > DEGENERATE_FRACTION * largest {
-                *o = Some((self.sum_sq_err[k] / self.sum_sq_ref[k]).sqrt());
-            }
-        }
-        out
-    }
-}
+pub use learn::DEGENERATE_FRACTION;
+/// The one error accumulator (pooled squared errors, RMSE and NRMSE), shared with `learn`.
+pub use learn::ErrorStats as ErrorAccumulator;
 
 /// Scores of one estimator against both targets.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -331,26 +275,7 @@ enum Target {
     Measured,
 }
 
-/// Writes bytes to `path` through a temporary sibling file and a rename, so that an
-/// interrupted run never leaves a half-written file behind.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| std::io::Error::other(format!("{}: not a file path", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })
-}
+pub use observer::output::write_atomic;
 
 /// Sample range `[start, end)` covering two consecutive wingbeats that begin at a downstroke
 /// start, at or after crank phase `min_phase`. `phase` is the crank phase of each sample

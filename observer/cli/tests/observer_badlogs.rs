@@ -2,7 +2,6 @@
 
 use aerobat_cli::cli::observe::{Args, run};
 use generated::aerobat::Model as A;
-use observer::estimate::Mode;
 use sim::*;
 use std::path::{Path, PathBuf};
 
@@ -35,7 +34,7 @@ fn observe(d: &Path, name: &str, text: &str) -> Result<(), String> {
     std::fs::write(&p, text).unwrap();
     run(Args {
         log: p,
-        mode: Mode::LoadCell,
+        mode: aerobat_cli::cli::ModeArg::Loadcell,
         estimate: Default::default(),
         out: d.join(format!("{name}.out")),
     })

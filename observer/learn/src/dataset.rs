@@ -177,49 +177,13 @@ impl Dataset {
     }
 }
 
-/// One condition listed in a data directory's `manifest.json`.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
-pub struct ManifestEntry {
-    /// Condition id.
-    pub id: usize,
-    /// Log file, relative to the directory.
-    pub file: String,
-}
+pub use sim::ManifestEntry;
 
-#[derive(Deserialize)]
-struct ManifestFile {
-    conditions: Vec<ManifestEntry>,
-}
-
-/// Reads `dir/manifest.json` (`{"conditions": [{"id": …, "file": …}, …]}`; other fields are
-/// ignored). Ids must be unique.
+/// Reads and checks `dir/manifest.json` ([`sim::Manifest::read`]): only each condition's
+/// `id` and `file` are needed; ids and files are unique and files stay inside `dir`.
 pub fn read_manifest(dir: &Path) -> Result<Vec<ManifestEntry>, Error> {
     let path = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| Error::new(format!("{}: {e}", path.display())))?;
-    let m: ManifestFile = serde_json::from_str(&text).map_err(|e| {
-        Error::new(format!(
-            "{}:{}:{}: {e}",
-            path.display(),
-            e.line(),
-            e.column()
-        ))
-    })?;
-    let mut ids: Vec<usize> = m.conditions.iter().map(|c| c.id).collect();
-    ids.sort_unstable();
-    if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
-        return Err(Error::new(format!(
-            "{}: condition id {} appears twice",
-            path.display(),
-            w[0]
-        )));
-    }
-    if m.conditions.is_empty() {
-        return Err(Error::new(format!(
-            "{}: no conditions listed",
-            path.display()
-        )));
-    }
+    let m = sim::Manifest::read(&path).map_err(|e| Error::new(e.to_string()))?;
     Ok(m.conditions)
 }
 

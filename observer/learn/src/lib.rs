@@ -165,12 +165,50 @@ impl TrainConfig {
         if !(0.0..=1.0).contains(&self.final_lr_fraction) {
             return Err(Error::new("final_lr_fraction must be in [0, 1]"));
         }
-        if self.sampling.downsample == 0 || !self.sampling.warmup_s.is_finite() {
-            return Err(Error::new("downsample must be ≥ 1 and warm-up finite"));
+        if self.sampling.downsample == 0 || self.sampling.downsample > MAX_DOWNSAMPLE {
+            return Err(Error::new(format!(
+                "downsample must be in 1..={MAX_DOWNSAMPLE}, got {}",
+                self.sampling.downsample
+            )));
+        }
+        if !(self.sampling.warmup_s.is_finite() && self.sampling.warmup_s >= 0.0) {
+            return Err(Error::new(format!(
+                "warm-up must be a finite number of seconds ≥ 0, got {}",
+                self.sampling.warmup_s
+            )));
+        }
+        if !(self.test_fraction >= 0.0 && self.test_fraction < 1.0) {
+            return Err(Error::new(format!(
+                "test fraction must be in [0, 1) (some conditions must remain for training), \
+                 got {}",
+                self.test_fraction
+            )));
+        }
+        if self.epochs > MAX_EPOCHS || self.batch_size > MAX_BATCH_SIZE {
+            return Err(Error::new(format!(
+                "epochs must be at most {MAX_EPOCHS} and batch size at most {MAX_BATCH_SIZE}"
+            )));
+        }
+        if self.hidden.len() > MAX_LAYERS || self.hidden.iter().any(|&w| w > MAX_WIDTH) {
+            return Err(Error::new(format!(
+                "at most {MAX_LAYERS} hidden layers of at most {MAX_WIDTH} units, got {:?}",
+                self.hidden
+            )));
         }
         Ok(())
     }
 }
+
+/// Most training epochs.
+pub const MAX_EPOCHS: usize = 100_000;
+/// Largest mini-batch.
+pub const MAX_BATCH_SIZE: usize = 1 << 20;
+/// Most hidden layers.
+pub const MAX_LAYERS: usize = 16;
+/// Widest hidden layer.
+pub const MAX_WIDTH: usize = 4096;
+/// Largest downsampling factor (one sample in a million).
+pub const MAX_DOWNSAMPLE: usize = 1_000_000;
 
 impl Default for TrainConfig {
     /// The default protocol: `paper-results` (3×128) on the paper's five features.
@@ -193,7 +231,9 @@ pub struct TrainInfo {
     pub test_conditions: Vec<usize>,
     /// Mean training loss (normalized MSE) of each epoch.
     pub loss_history: Vec<f64>,
-    /// Wall-clock training time (s).
+    /// Wall-clock training time (s). Not saved: a model file depends only on the data and the
+    /// configuration, byte for byte (a loaded model reads 0).
+    #[serde(skip)]
     pub seconds: f64,
 }
 
@@ -526,23 +566,56 @@ impl ErrorStats {
         self.count
     }
 
-    /// Root mean square error per axis (N).
+    /// Number of samples pooled (the same as [`ErrorStats::count`]).
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// True when no sample was added.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// Root mean square error per axis (N); NaN when empty (there is no error to speak of).
     pub fn rmse(&self) -> [f64; 3] {
-        let n = self.count.max(1) as f64;
+        let n = self.count as f64;
         self.sum_sq_err.map(|s| (s / n).sqrt())
     }
 
-    /// RMS of the reference per axis (N).
+    /// RMS of the reference per axis (N); NaN when empty.
     pub fn rms_reference(&self) -> [f64; 3] {
-        let n = self.count.max(1) as f64;
+        let n = self.count as f64;
         self.sum_sq_ref.map(|s| (s / n).sqrt())
     }
 
-    /// RMSE over the RMS of the reference, per axis (a fraction, not %).
-    pub fn nrmse(&self) -> [f64; 3] {
-        let (e, r) = (self.rmse(), self.rms_reference());
-        [e[0] / r[0], e[1] / r[1], e[2] / r[2]]
+    /// [`ErrorStats::rms_reference`].
+    pub fn reference_rms(&self) -> [f64; 3] {
+        self.rms_reference()
     }
+
+    /// RMSE over the RMS of the reference, per axis (a fraction, not %). `None` on an axis
+    /// whose reference is essentially zero (RMS below [`DEGENERATE_FRACTION`] of the largest
+    /// axis's), where a ratio would only measure noise: the symmetric gait's net lateral force
+    /// Fy is such an axis. Printed as `n/a`.
+    pub fn nrmse(&self) -> [Option<f64>; 3] {
+        let rms = self.rms_reference();
+        let largest = rms.iter().copied().fold(0.0, f64::max);
+        let mut out = [None; 3];
+        for (k, o) in out.iter_mut().enumerate() {
+            if rms[k] > DEGENERATE_FRACTION * largest {
+                *o = Some((self.sum_sq_err[k] / self.sum_sq_ref[k]).sqrt());
+            }
+        }
+        out
+    }
+}
+
+/// An axis whose reference RMS is below this fraction of the largest axis's has no NRMSE.
+pub const DEGENERATE_FRACTION: f64 = 0.02;
+
+/// A percentage with one decimal, or `n/a` for an undefined NRMSE.
+pub fn percent(x: Option<f64>) -> String {
+    x.map_or_else(|| "n/a".to_string(), |v| format!("{:.1} %", 100.0 * v))
 }
 
 /// A reference force for evaluation: given a log, one force per sample.

@@ -124,11 +124,17 @@ fn tiny_dataset_is_overfit_to_near_zero_loss() {
         stats.add_all(&p, &learn::truth_target(&log).expect("truth"), 0);
     }
     for k in 0..3 {
-        assert!(
-            stats.nrmse()[k] < 0.02,
-            "axis {k}: NRMSE {}",
-            stats.nrmse()[k]
-        );
+        let largest = stats.rms_reference().iter().copied().fold(0.0, f64::max);
+        match stats.nrmse()[k] {
+            Some(n) => assert!(n < 0.02, "axis {k}: NRMSE {n}"),
+            // An axis whose truth is (nearly) zero has no NRMSE: its error must still be small
+            // against the force as a whole.
+            None => assert!(
+                stats.rmse()[k] < 0.02 * largest,
+                "axis {k}: RMSE {:?}",
+                stats.rmse()
+            ),
+        }
     }
 }
 

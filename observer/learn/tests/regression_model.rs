@@ -102,6 +102,9 @@ fn save_load_round_trip_is_bit_exact() {
     model.info.test_conditions = vec![1, 4];
     model.save(&path).expect("save");
     let mut back = Trained::load(&path).expect("load");
+    // The wall-clock time is not saved (model files are byte-reproducible).
+    assert_eq!(back.info.seconds, 0.0);
+    model.info.seconds = 0.0;
     assert_eq!(back, model);
     let x = [0.3, -0.2, 0.5, 0.9, 3.0, -5.0, 1.0];
     let (mut a, mut b) = ([0.0; 3], [0.0; 3]);

@@ -102,7 +102,7 @@ fn manifest_and_log_errors_name_the_file() {
     assert!(err.to_string().contains("manifest.json"), "{err}");
     std::fs::write(dir.join("manifest.json"), "{\"conditions\": [{\"id\": 1}]}").expect("write");
     let err = read_manifest(&dir).expect_err("no file field");
-    assert!(err.to_string().contains("manifest.json:1:"), "{err}");
+    assert!(err.to_string().contains("manifest.json: line 1"), "{err}");
     std::fs::write(
         dir.join("manifest.json"),
         "{\"conditions\": [{\"id\": 1, \"file\": \"a.csv\"}, {\"id\": 1, \"file\": \"b.csv\"}]}",

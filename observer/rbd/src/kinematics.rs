@@ -286,6 +286,24 @@ impl Kinematics {
     }
 }
 
+/// Tolerance on max |RᵀR − I| and |det R − 1| for a rotation read from a file (a log row, a
+/// `dynamics` input line): loose enough for values printed with 9+ digits, tight enough to
+/// reject R = 0, R = 2I and reflections.
+pub const ROTATION_TOLERANCE: f64 = 1e-6;
+
+/// Checks that `r` is a rotation to [`ROTATION_TOLERANCE`]; the error says by how much not.
+pub fn check_rotation(r: &Matrix3<f64>) -> Result<(), String> {
+    let ortho = (r.transpose() * r - Matrix3::identity()).amax();
+    let det = r.determinant();
+    if ortho > ROTATION_TOLERANCE || (det - 1.0).abs() > ROTATION_TOLERANCE || !ortho.is_finite() {
+        return Err(format!(
+            "not a rotation matrix (max |RᵀR − I| = {ortho:e}, det = {det}; tolerance \
+             {ROTATION_TOLERANCE:e})"
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -56,10 +56,23 @@ impl Grid {
     /// and `freq`/`freq_hz`, `wind`/`wind_mps`, `pitch`/`pitch_deg` are accepted.
     pub fn parse(spec: &str, base: &Grid) -> Result<Grid, String> {
         let mut g = base.clone();
+        let mut seen: Vec<&str> = Vec::new();
         for part in spec.split(':').filter(|p| !p.trim().is_empty()) {
             let (key, vals) = part
                 .split_once('=')
                 .ok_or_else(|| format!("--grid: '{part}' is not KEY=v1,v2,…"))?;
+            let canonical = match key.trim() {
+                "f" | "freq" | "freq_hz" => "f",
+                "wind" | "wind_mps" => "wind",
+                "pitch" | "pitch_deg" => "pitch",
+                _ => "",
+            };
+            if !canonical.is_empty() && seen.contains(&canonical) {
+                return Err(format!(
+                    "--grid: '{canonical}' is given twice; list all its values once, e.g. f=3,4"
+                ));
+            }
+            seen.push(canonical);
             let list: Vec<f64> = vals
                 .split(',')
                 .map(|v| {
@@ -72,6 +85,11 @@ impl Grid {
                 .collect::<Result<_, _>>()?;
             if list.is_empty() {
                 return Err(format!("--grid: '{key}' has no values"));
+            }
+            let mut sorted = list.clone();
+            sorted.sort_by(f64::total_cmp);
+            if sorted.windows(2).any(|w| w[0] == w[1]) {
+                return Err(format!("--grid: '{key}' lists a value twice"));
             }
             match key.trim() {
                 "f" | "freq" | "freq_hz" => {
@@ -89,8 +107,56 @@ impl Grid {
                 }
             }
         }
+        g.check().map_err(|e| format!("--grid: {e}"))?;
         Ok(g)
     }
+
+    /// Checks the size of the grid: at least one and at most [`MAX_CONDITIONS`] conditions.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.freq_hz.len() * self.wind_mps.len() * self.pitch_deg.len();
+        if n == 0 || n > MAX_CONDITIONS {
+            return Err(format!(
+                "{n} conditions; a grid has 1 to {MAX_CONDITIONS} (raise MAX_CONDITIONS in \
+                 sim::rig to allow more)"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Most conditions in one grid.
+pub const MAX_CONDITIONS: usize = 10_000;
+/// Highest sample rate (Hz) of the simulated rig (`rig.sample_rate_hz`); the paper's is 7 kHz.
+pub const MAX_RATE_HZ: f64 = 100_000.0;
+/// Most samples in one simulated condition (seconds × rate): 10⁷ samples is about 24 minutes
+/// at 7 kHz and a 6 GB log; raise it here to simulate longer.
+pub const MAX_SAMPLES_PER_CONDITION: f64 = 1e7;
+/// Fewest samples in one simulated condition: every command of the project needs two.
+pub const MIN_SAMPLES_PER_CONDITION: f64 = 2.0;
+
+/// Checks a duration and rate pair against the bounds above.
+pub fn check_duration(seconds: f64, rate_hz: f64) -> Result<(), String> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_RATE_HZ) {
+        return Err(format!(
+            "sample rate {rate_hz} Hz: must be in (0, {MAX_RATE_HZ}] Hz (MAX_RATE_HZ)"
+        ));
+    }
+    let samples = seconds * rate_hz;
+    if !(seconds.is_finite() && samples <= MAX_SAMPLES_PER_CONDITION) {
+        return Err(format!(
+            "{seconds} s at {rate_hz} Hz is {samples:e} samples per condition; at most \
+             {MAX_SAMPLES_PER_CONDITION:e} (MAX_SAMPLES_PER_CONDITION), i.e. {:.0} s",
+            MAX_SAMPLES_PER_CONDITION / rate_hz
+        ));
+    }
+    if !(samples + 1.0 >= MIN_SAMPLES_PER_CONDITION) {
+        return Err(format!(
+            "{seconds} s at {rate_hz} Hz gives fewer than {MIN_SAMPLES_PER_CONDITION} samples; \
+             at least {:e} s",
+            (MIN_SAMPLES_PER_CONDITION - 1.0) / rate_hz
+        ));
+    }
+    Ok(())
 }
 
 /// The model's `rig` section.
@@ -140,7 +206,7 @@ impl RigConfig {
                 num(c.get("damping"), "controller.damping")?,
             ),
         };
-        Ok(RigConfig {
+        let cfg = RigConfig {
             sample_rate_hz: num(rig.get("sample_rate_hz"), "sample_rate_hz")?,
             seconds: num(rig.get("seconds"), "seconds")?,
             grid: Grid {
@@ -149,7 +215,13 @@ impl RigConfig {
                 pitch_deg: list("pitch_deg")?,
             },
             controller,
-        })
+        };
+        check_duration(cfg.seconds, cfg.sample_rate_hz)
+            .map_err(|e| format!("rig: fields 'seconds', 'sample_rate_hz': {e}"))?;
+        cfg.grid
+            .check()
+            .map_err(|e| format!("rig: field 'grid': {e}"))?;
+        Ok(cfg)
     }
 }
 
@@ -267,22 +339,28 @@ impl GenerateOptions {
     }
 }
 
-/// One condition in `manifest.json`.
+/// One condition in `manifest.json`. Only `id` and `file` are required, so that a real rig's
+/// directory can list its logs without the synthetic fields.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ManifestEntry {
     /// Condition index (0-based, frequency-major order), also its noise stream.
     pub id: usize,
-    /// Log file name, relative to the manifest.
+    /// Log file name, relative to the manifest: a plain name inside its directory.
     pub file: String,
     /// Flapping frequency (Hz).
+    #[serde(default)]
     pub freq_hz: f64,
     /// Wind speed (m/s).
+    #[serde(default)]
     pub wind_mps: f64,
     /// Pitch (degrees).
+    #[serde(default)]
     pub pitch_deg: f64,
     /// Base seed of the sensor noise.
+    #[serde(default)]
     pub seed: u64,
     /// Number of samples (rows).
+    #[serde(default)]
     pub samples: usize,
 }
 
@@ -290,33 +368,80 @@ pub struct ManifestEntry {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
     /// Model name.
+    #[serde(default)]
     pub model: String,
     /// `"tethered"` or `"free"`.
+    #[serde(default)]
     pub rig: String,
     /// Sample rate (Hz).
+    #[serde(default)]
     pub sample_rate_hz: f64,
     /// Seconds per condition.
+    #[serde(default)]
     pub seconds: f64,
     /// Whether the sensors were ideal.
+    #[serde(default)]
     pub noise_free: bool,
     /// The conditions, in id order.
     pub conditions: Vec<ManifestEntry>,
 }
 
 impl Manifest {
-    /// Reads a manifest file.
+    /// Reads and checks a manifest file: at least one condition, unique ids, unique files, and
+    /// every file a plain name inside the manifest's directory (no `..`, no absolute path, no
+    /// separator), so that a manifest can neither read outside its directory nor list one log
+    /// twice (which would leak it between a training and a test split).
     pub fn read(path: &Path) -> Result<Manifest, BoxError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-        serde_json::from_str(&text).map_err(|e| {
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| {
             format!(
                 "{}: line {}, column {}: {e}",
                 path.display(),
                 e.line(),
                 e.column()
             )
-            .into()
-        })
+        })?;
+        m.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(m)
+    }
+
+    /// The checks of [`Manifest::read`].
+    pub fn check(&self) -> Result<(), String> {
+        if self.conditions.is_empty() {
+            return Err("no conditions listed".into());
+        }
+        let mut ids = std::collections::HashSet::new();
+        let mut files = std::collections::HashSet::new();
+        for (i, c) in self.conditions.iter().enumerate() {
+            let plain = !c.file.is_empty()
+                && c.file != "."
+                && c.file != ".."
+                && !c.file.contains(['/', '\\'])
+                && Path::new(&c.file)
+                    .file_name()
+                    .is_some_and(|n| n == c.file.as_str());
+            if !plain {
+                return Err(format!(
+                    "conditions[{i}]: field 'file': '{}' must be a plain file name in the \
+                     manifest's directory",
+                    c.file
+                ));
+            }
+            if !ids.insert(c.id) {
+                return Err(format!(
+                    "conditions[{i}]: condition id {} appears twice",
+                    c.id
+                ));
+            }
+            if !files.insert(c.file.as_str()) {
+                return Err(format!(
+                    "conditions[{i}]: file '{}' is listed twice",
+                    c.file
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -331,10 +456,9 @@ pub fn generate_grid_with<D, const NJ: usize, const NV: usize>(
 where
     D: Dynamics<NV, Config = FloatingConfig<NJ>>,
 {
+    opts.grid.check()?;
+    check_duration(opts.seconds, opts.rate_hz)?;
     let conds = opts.grid.conditions();
-    if conds.is_empty() {
-        return Err("the grid has no conditions".into());
-    }
     let rig = RigConfig::from_model(model)?;
     let mut sensors = SensorConfig::from_model(model)?;
     if opts.noise_free {
@@ -343,6 +467,7 @@ where
     sensors.seed = opts.seed;
     std::fs::create_dir_all(&opts.out_dir)
         .map_err(|e| format!("{}: cannot create directory: {e}", opts.out_dir.display()))?;
+    remove_stale_logs(&opts.out_dir, conds.len())?;
     let sim_opts = SimOptions {
         rig: opts.rig,
         rate_hz: opts.rate_hz,
@@ -390,6 +515,31 @@ where
     observer::log::write_atomic(&path, text.as_bytes())
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
     Ok(manifest)
+}
+
+/// Removes the `cond_NNN.csv` files with NNN ≥ `keep` that an earlier, larger grid left in
+/// `dir`, so that the directory holds exactly the logs of its new manifest. Only names of
+/// that exact form are touched.
+fn remove_stale_logs(dir: &Path, keep: usize) -> Result<(), BoxError> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: cannot list directory: {e}", dir.display()))?;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let id = name
+            .strip_prefix("cond_")
+            .and_then(|r| r.strip_suffix(".csv"))
+            .filter(|d| d.len() >= 3 && d.bytes().all(|b| b.is_ascii_digit()))
+            .and_then(|d| d.parse::<usize>().ok());
+        if let Some(id) = id
+            && id >= keep
+            && e.file_type().is_ok_and(|t| t.is_file())
+        {
+            std::fs::remove_file(e.path())
+                .map_err(|err| format!("{}: cannot remove stale log: {err}", e.path().display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// [`generate_grid_with`] for the Aerobat's compiled dynamics (`generated::aerobat`); `model`

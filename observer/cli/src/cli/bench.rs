@@ -25,6 +25,11 @@ pub struct Args {
     pub batch_ms: f64,
 }
 
+/// Longest `--batch-ms`: one second per batch (501 batches × every benchmark is then hours).
+pub const MAX_BATCH_MS: f64 = 1000.0;
+/// Most `--batches`.
+pub const MAX_BATCHES: usize = 100_001;
+
 /// Runs `aerobat bench`.
 pub fn run(args: Args) -> CliResult {
     let entry = generated::model(&args.model).ok_or_else(|| {
@@ -34,15 +39,34 @@ pub fn run(args: Args) -> CliResult {
             builtin_names().join(", ")
         )
     })?;
-    if !(args.batch_ms.is_finite() && args.batch_ms > 0.0) || args.batches == 0 {
-        return Err("--batches must be ≥ 1 and --batch-ms positive".into());
+    if !(args.batch_ms.is_finite() && args.batch_ms > 0.0 && args.batch_ms <= MAX_BATCH_MS) {
+        return Err(format!(
+            "--batch-ms must be in (0, {MAX_BATCH_MS}] ms, got {}",
+            args.batch_ms
+        )
+        .into());
     }
-    let path = args.model_file.clone().unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../models")
-            .join(format!("{}.json", args.model))
-    });
-    let model = model::load(&path)?;
+    if args.batches == 0 || args.batches > MAX_BATCHES {
+        return Err(format!(
+            "--batches must be in 1..={MAX_BATCHES}, got {}",
+            args.batches
+        )
+        .into());
+    }
+    // The built-in models' files are embedded in the binary, so `bench` works after
+    // `cargo install` with no source tree around.
+    let model = match &args.model_file {
+        Some(path) => model::load(path)?,
+        None => {
+            let text = crate::engine::builtin_model_file(&args.model).ok_or_else(|| {
+                format!(
+                    "built-in model '{}' has no embedded model file; pass --model-file",
+                    args.model
+                )
+            })?;
+            model::parse(text, &format!("models/{}.json", args.model))?
+        }
+    };
     let opts = Options {
         batches: args.batches,
         batch_seconds: args.batch_ms * 1e-3,

@@ -21,12 +21,8 @@ pub struct Args {
 }
 
 fn write_atomic(path: &Path, content: &str) -> Result<(), String> {
-    let tmp = path.with_extension("tmp~");
-    std::fs::write(&tmp, content).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("cannot write {}: {e}", path.display())
-    })
+    observer::output::write_atomic(path, content.as_bytes())
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Runs `aerobat codegen`.
@@ -42,6 +38,9 @@ pub fn run(args: Args) -> CliResult {
     let name = &g.report.model;
     let src = args.out.join(format!("{name}.rs"));
     let rep = args.out.join(format!("{name}.report.json"));
+    for out in [&src, &rep] {
+        observer::output::ensure_not_input(out, &[&args.model])?;
+    }
     write_atomic(&src, &g.source)?;
     write_atomic(&rep, &report)?;
     let r = &g.report;

@@ -36,9 +36,6 @@ struct Input {
     v: Vec<f64>,
 }
 
-/// Tolerance on ‖RᵀR − I‖ (max entry) and |det R − 1| for an accepted rotation.
-const ROTATION_TOLERANCE: f64 = 1e-6;
-
 /// Runs `aerobat dynamics`.
 pub fn run(args: Args) -> CliResult {
     let mut engine = match (&args.model, &args.model_file) {
@@ -84,6 +81,16 @@ pub fn process(
         total += 1;
         let result = parse_line(engine, &line, &mut q).and_then(|v| {
             if engine.evaluate(&q, &v, &mut m, &mut c, &mut g) {
+                // Finite inputs can still overflow (v = 1.7e308, a huge gravity): JSON would
+                // print that as null, so it is an error of this line instead.
+                for (name, x) in [("M", &m), ("C", &c), ("G", &g)] {
+                    if let Some(i) = x.iter().position(|y| !y.is_finite()) {
+                        return Err(format!(
+                            "result {name}[{i}] is not finite ({}): the input overflows f64",
+                            x[i]
+                        ));
+                    }
+                }
                 Ok(())
             } else {
                 Err("internal error: the engine refused the input sizes".to_string())
@@ -149,13 +156,7 @@ fn parse_line(engine: &Engine, line: &str, q: &mut [f64]) -> Result<Vec<f64>, St
         check("R", &r, 9)?;
         check("p", &p, 3)?;
         let rm = nalgebra::Matrix3::from_row_slice(&r);
-        let ortho = (rm.transpose() * rm - nalgebra::Matrix3::identity()).amax();
-        let det = rm.determinant();
-        if ortho > ROTATION_TOLERANCE || (det - 1.0).abs() > ROTATION_TOLERANCE {
-            return Err(format!(
-                "field 'R': not a rotation matrix (max |RᵀR − I| = {ortho:e}, det = {det}; tolerance {ROTATION_TOLERANCE:e})"
-            ));
-        }
+        rbd::kinematics::check_rotation(&rm).map_err(|e| format!("field 'R': {e}"))?;
         q[..9].copy_from_slice(&r);
         q[9..12].copy_from_slice(&p);
         q[12..].copy_from_slice(&input.theta);

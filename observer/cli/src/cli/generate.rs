@@ -47,6 +47,7 @@ pub fn run(args: Args) -> CliResult {
         if !(s.is_finite() && s > 0.0) {
             return Err(format!("--seconds: must be positive, got {s}").into());
         }
+        sim::rig::check_duration(s, opts.rate_hz).map_err(|e| format!("--seconds: {e}"))?;
         opts.seconds = s;
     }
     if let Some(seed) = args.seed {
@@ -55,6 +56,16 @@ pub fn run(args: Args) -> CliResult {
     opts.noise_free = args.noise_free;
     if args.free_flight {
         opts.rig = RigKind::Free;
+    }
+    // Neither the manifest nor a log (new or stale) may be the model file itself.
+    if let Some(mf) = &args.model_file {
+        observer::output::ensure_not_input(&args.out.join("manifest.json"), &[mf])?;
+        for e in std::fs::read_dir(&args.out).into_iter().flatten().flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            if n.starts_with("cond_") && n.ends_with(".csv") {
+                observer::output::ensure_not_input(&e.path(), &[mf])?;
+            }
+        }
     }
     let t0 = std::time::Instant::now();
     let manifest = generate_grid(&model, &opts, &super::Bar::new("generate", "conditions"))?;

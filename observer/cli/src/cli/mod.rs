@@ -48,51 +48,99 @@ impl Drop for Bar {
 /// Result of a subcommand; the error is printed by `main` and the process exits non-zero.
 pub type CliResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
 
+/// `--mode`: which observer mode ([`observer::estimate::Mode`]).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeArg {
+    /// Free flight: body rows, kinematics only.
+    Free,
+    /// Tethered rig, the load cell as a known input.
+    #[value(alias = "load-cell", alias = "load_cell")]
+    Loadcell,
+    /// Tethered rig, joint rows and a centre-of-pressure fit per side; no load cell.
+    Joints,
+}
+
+impl From<ModeArg> for observer::estimate::Mode {
+    fn from(m: ModeArg) -> Self {
+        use observer::estimate::Mode;
+        match m {
+            ModeArg::Free => Mode::Free,
+            ModeArg::Loadcell => Mode::LoadCell,
+            ModeArg::Joints => Mode::Joints,
+        }
+    }
+}
+
+/// `--velocity`: where the joint velocities come from.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VelocityArg {
+    /// Re-estimated from the logged angles with a centred window.
+    ZeroPhase,
+    /// The log's `qd_*` columns as recorded.
+    Log,
+}
+
+/// `--smoothing`: how the residual is filtered.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SmoothingArg {
+    /// Forward and backward (no lag; offline only).
+    ZeroPhase,
+    /// Forward only: the real-time observer.
+    Causal,
+}
+
 /// The estimator's settings, shared by `observe`, `train` and `reproduce`
 /// ([`observer::estimate::Options`]). The defaults are the offline processing of a recorded log.
 #[derive(clap::Args, Debug, Clone)]
 pub struct EstimateArgs {
-    /// Observer gain K (rad/s), the same on every channel.
+    /// Observer gain K (rad/s), the same on every channel; at most 1e6.
     #[arg(long, default_value_t = observer::estimate::DEFAULT_OFFLINE_GAIN)]
     pub gain: f64,
-    /// Joint velocities: `zero-phase` (re-estimated from the logged angles) or `log` (the
-    /// log's qd_* columns as recorded).
-    #[arg(long, default_value = "zero-phase", value_parser = ["zero-phase", "log"])]
-    pub velocity: String,
-    /// Half-width (s) of the zero-phase velocity window.
+    /// Joint velocities.
+    #[arg(long, value_enum, default_value_t = VelocityArg::ZeroPhase)]
+    pub velocity: VelocityArg,
+    /// Half-width (s) of the zero-phase velocity window, in (0, 1].
     #[arg(long, default_value_t = observer::filters::DEFAULT_ZERO_PHASE_HALF_WINDOW_S)]
     pub velocity_window: f64,
-    /// Residual filtering: `zero-phase` (forward and backward) or `causal` (the real-time
-    /// observer).
-    #[arg(long, default_value = "zero-phase", value_parser = ["zero-phase", "causal"])]
-    pub smoothing: String,
+    /// Residual filtering.
+    #[arg(long, value_enum, default_value_t = SmoothingArg::ZeroPhase)]
+    pub smoothing: SmoothingArg,
 }
+
+/// Largest `--gain` (rad/s): far above any sample rate the observer is discretized for.
+pub const MAX_GAIN: f64 = 1e6;
 
 impl Default for EstimateArgs {
     /// The same defaults as the flags: offline processing at the offline gain.
     fn default() -> Self {
         EstimateArgs {
             gain: observer::estimate::DEFAULT_OFFLINE_GAIN,
-            velocity: "zero-phase".into(),
+            velocity: VelocityArg::ZeroPhase,
             velocity_window: observer::filters::DEFAULT_ZERO_PHASE_HALF_WINDOW_S,
-            smoothing: "zero-phase".into(),
+            smoothing: SmoothingArg::ZeroPhase,
         }
     }
 }
 
 impl EstimateArgs {
-    /// The options these flags select; the gain and window must be positive.
+    /// The options these flags select; the gain and window must be positive and bounded.
     pub fn options(&self) -> Result<observer::estimate::Options, String> {
-        use observer::estimate::{Options, Smoothing, Velocity};
-        if !(self.gain.is_finite() && self.gain > 0.0) {
-            return Err(format!("--gain must be positive, got {}", self.gain));
+        use observer::estimate::{MAX_ZERO_PHASE_HALF_WINDOW_S, Options, Smoothing, Velocity};
+        if !(self.gain.is_finite() && self.gain > 0.0 && self.gain <= MAX_GAIN) {
+            return Err(format!(
+                "--gain must be in (0, {MAX_GAIN:e}] rad/s, got {}",
+                self.gain
+            ));
         }
-        let velocity = match self.velocity.as_str() {
-            "log" => Velocity::Log,
-            _ => {
-                if !(self.velocity_window.is_finite() && self.velocity_window > 0.0) {
+        let velocity = match self.velocity {
+            VelocityArg::Log => Velocity::Log,
+            VelocityArg::ZeroPhase => {
+                if !(self.velocity_window.is_finite()
+                    && self.velocity_window > 0.0
+                    && self.velocity_window <= MAX_ZERO_PHASE_HALF_WINDOW_S)
+                {
                     return Err(format!(
-                        "--velocity-window must be positive, got {}",
+                        "--velocity-window must be in (0, {MAX_ZERO_PHASE_HALF_WINDOW_S}] s, got {}",
                         self.velocity_window
                     ));
                 }
@@ -101,9 +149,9 @@ impl EstimateArgs {
                 }
             }
         };
-        let smoothing = match self.smoothing.as_str() {
-            "causal" => Smoothing::Causal,
-            _ => Smoothing::ZeroPhase,
+        let smoothing = match self.smoothing {
+            SmoothingArg::Causal => Smoothing::Causal,
+            SmoothingArg::ZeroPhase => Smoothing::ZeroPhase,
         };
         Ok(Options {
             gain: self.gain,

@@ -16,8 +16,8 @@ pub struct Args {
     #[arg(long)]
     pub log: PathBuf,
     /// Estimation mode: free, loadcell or joints.
-    #[arg(long)]
-    pub mode: Mode,
+    #[arg(long, value_enum)]
+    pub mode: super::ModeArg,
     /// Estimator settings.
     #[command(flatten)]
     pub estimate: super::EstimateArgs,
@@ -28,14 +28,29 @@ pub struct Args {
 
 /// Runs `aerobat observe`.
 pub fn run(args: Args) -> CliResult {
-    let model = sim::aerobat_model()?;
+    observer::output::ensure_not_input(&args.out, &[&args.log])?;
+    let model = observer::aerobat_model()?;
     let coords: Vec<&str> = model.coordinates.iter().map(String::as_str).collect();
-    let required = required_columns(&coords, true, args.mode == Mode::LoadCell);
-    let log = Log::read_with(&args.log, &required)?;
+    let mode: Mode = args.mode.into();
+    let mut required = required_columns(&coords, true, mode == Mode::LoadCell);
+    // Read too when present, for the warnings; never stored otherwise.
+    let optional = ["freq_hz", "wind_mps", "pitch_deg"];
     let opts = args.estimate.options()?;
+    let header = Log::header(&args.log)?;
+    required.extend(
+        optional
+            .iter()
+            .filter(|c| header.iter().any(|h| h == *c))
+            .map(|c| c.to_string()),
+    );
+    let log = Log::read_only(&args.log, &required)?;
+    for w in observer::estimate::warnings(&log, mode) {
+        eprintln!("warning: {}: {w}", args.log.display());
+    }
     let est =
-        estimate_log(&log, args.mode, &opts).map_err(|e| format!("{}: {e}", args.log.display()))?;
-    let with_torque = args.mode != Mode::Joints;
+        estimate_log(&log, mode, &opts).map_err(|e| format!("{}: {e}", args.log.display()))?;
+    drop(log);
+    let with_torque = mode != Mode::Joints;
     let mut cols: Vec<String> = ["t", "fx", "fy", "fz"]
         .iter()
         .map(|s| s.to_string())

@@ -22,6 +22,7 @@ pub struct Args {
 
 /// Runs `aerobat predict`.
 pub fn run(args: Args) -> CliResult {
+    observer::output::ensure_not_input(&args.out, &[&args.log, &args.model])?;
     let mut model = Trained::load(&args.model)?;
     let log = Log::read(&args.log)?;
     let feats = features_from_log(&log, model.features)

@@ -108,13 +108,13 @@ pub struct Args {
 fn print_stats(name: &str, s: &ErrorStats) {
     let (e, n) = (s.rmse(), s.nrmse());
     eprintln!(
-        "  vs {name:<10} RMSE (N) {:.4} {:.4} {:.4}   NRMSE {:.1} % {:.1} % {:.1} %",
+        "  vs {name:<10} RMSE (N) {:.4} {:.4} {:.4}   NRMSE {} {} {}",
         e[0],
         e[1],
         e[2],
-        100.0 * n[0],
-        100.0 * n[1],
-        100.0 * n[2]
+        regression::percent(n[0]),
+        regression::percent(n[1]),
+        regression::percent(n[2])
     );
 }
 
