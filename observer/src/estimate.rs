@@ -451,6 +451,25 @@ pub fn sample_interval(log: &Log) -> Result<f64, LogError> {
     Ok(h)
 }
 
+/// Checks every row's `r00`..`r22` to the tolerance of `aerobat dynamics`
+/// ([`rbd::kinematics::check_rotation`]): R = 0, 2I or a reflection would otherwise give
+/// plausible-looking forces. A log without rotation columns passes.
+pub fn check_rotations(log: &Log) -> Result<(), String> {
+    let names = [
+        "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22",
+    ];
+    let cols: Vec<&[f64]> = names.iter().filter_map(|c| log.column(c)).collect();
+    if cols.len() != 9 {
+        return Ok(());
+    }
+    for k in 0..log.len() {
+        let r = Matrix3::from_fn(|i, j| cols[3 * i + j][k]);
+        rbd::kinematics::check_rotation(&r)
+            .map_err(|e| format!("log line {}: columns 'r00'..'r22': {e}", k + 2))?;
+    }
+    Ok(())
+}
+
 /// Longest half window of the zero-phase velocity filter (s): the filter costs O(window) per
 /// sample, and ±1 s already spans several wingbeats.
 pub const MAX_ZERO_PHASE_HALF_WINDOW_S: f64 = 1.0;
@@ -581,12 +600,7 @@ where
             SVector::<f64, NV>::from_fn(|i, _| if i < 6 { base[12 + i][k] } else { qd[i - 6][k] });
         (cfg, v)
     };
-    // Every rotation is checked up front, to the tolerance of `aerobat dynamics`: R = 0, 2I or
-    // a reflection would otherwise give plausible-looking forces.
-    for k in 0..n {
-        rbd::kinematics::check_rotation(&config(k).0.rotation)
-            .map_err(|e| format!("log line {}: columns 'r00'..'r22': {e}", k + 2))?;
-    }
+    check_rotations(log)?;
     let mut residuals = Vec::with_capacity(n);
     let mut held = SVector::<f64, NV>::zeros();
     for k in 0..n {

@@ -73,10 +73,12 @@ fn temp_prefix(name: &std::ffi::OsStr) -> OsString {
     prefix
 }
 
-/// Removes the temporary files an earlier, interrupted write of `name` left in `dir`.
+/// Removes the temporary files an earlier, interrupted write of `name` left in `dir`, also
+/// those of the writers this one replaced (`.NAME.tmp.PID.N`, `.NAME.tmp-PID`).
 fn remove_stale(dir: &Path, name: &std::ffi::OsStr) {
     let prefix = temp_prefix(name);
     let prefix = prefix.to_string_lossy();
+    let legacy = format!(".{}.tmp", name.to_string_lossy());
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
@@ -85,11 +87,11 @@ fn remove_stale(dir: &Path, name: &std::ffi::OsStr) {
         let n = e.file_name();
         let n = n.to_string_lossy();
         let path = e.path();
-        if n.starts_with(prefix.as_ref())
-            && n.ends_with(TEMP_SUFFIX)
-            && !live.contains(&path)
-            && e.file_type().is_ok_and(|t| t.is_file())
-        {
+        let ours = n.starts_with(prefix.as_ref()) && n.ends_with(TEMP_SUFFIX);
+        let old = n
+            .strip_prefix(legacy.as_str())
+            .is_some_and(|rest| rest.starts_with(['.', '-']));
+        if (ours || old) && !live.contains(&path) && e.file_type().is_ok_and(|t| t.is_file()) {
             let _ = std::fs::remove_file(path);
         }
     }

@@ -25,6 +25,8 @@ pub fn run(args: Args) -> CliResult {
     observer::output::ensure_not_input(&args.out, &[&args.log, &args.model])?;
     let mut model = Trained::load(&args.model)?;
     let log = Log::read(&args.log)?;
+    observer::estimate::check_rotations(&log)
+        .map_err(|e| format!("{}: {e}", args.log.display()))?;
     let feats = features_from_log(&log, model.features)
         .map_err(|e| format!("{}: {e}", args.log.display()))?;
     let t = log.require("t")?.to_vec();

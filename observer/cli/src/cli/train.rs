@@ -138,6 +138,12 @@ pub fn run(args: Args) -> CliResult {
     let estimate = args.estimate.options()?;
 
     let entries = read_manifest(&args.data)?;
+    // The output must not replace the manifest or any log it lists.
+    let inputs: Vec<PathBuf> = std::iter::once(args.data.join("manifest.json"))
+        .chain(entries.iter().map(|e| regression::log_path(&args.data, e)))
+        .collect();
+    let inputs: Vec<&std::path::Path> = inputs.iter().map(PathBuf::as_path).collect();
+    observer::output::ensure_not_input(&args.out, &inputs)?;
     let ids: Vec<usize> = entries.iter().map(|e| e.id).collect();
     let (train_ids, test_ids) = split_conditions(&ids, cfg.test_fraction, cfg.seed);
     let pick = |set: &[usize]| -> Vec<_> {
