@@ -437,7 +437,9 @@ pub fn sample_interval(log: &Log) -> Result<f64, LogError> {
     let (_, &mut h, _) = dts.select_nth_unstable_by(mid, f64::total_cmp);
     for (i, w) in t.windows(2).enumerate() {
         let dt = w[1] - w[0];
-        if !((dt - h).abs() <= 0.01 * h) {
+        // Written so that a NaN interval also fails.
+        let uniform = (dt - h).abs() <= 0.01 * h;
+        if !uniform {
             return Err(LogError {
                 file: "<log>".into(),
                 line: Some(i + 3),
@@ -462,6 +464,7 @@ pub fn check_rotations(log: &Log) -> Result<(), String> {
     if cols.len() != 9 {
         return Ok(());
     }
+    #[allow(clippy::needless_range_loop)] // k indexes nine columns at once
     for k in 0..log.len() {
         let r = Matrix3::from_fn(|i, j| cols[3 * i + j][k]);
         rbd::kinematics::check_rotation(&r)

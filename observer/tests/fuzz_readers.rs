@@ -140,10 +140,10 @@ fn scratch(prefix: &str) -> tempfile::TempDir {
     let mut b = tempfile::Builder::new();
     b.prefix(prefix);
     let shm = Path::new("/dev/shm");
-    if shm.is_dir() {
-        if let Ok(d) = b.tempdir_in(shm) {
-            return d;
-        }
+    if shm.is_dir()
+        && let Ok(d) = b.tempdir_in(shm)
+    {
+        return d;
     }
     b.tempdir().expect("tempdir")
 }
@@ -179,10 +179,10 @@ fn log_reader_survives_random_mutations_and_writes_nothing() {
             }
             // Reading fewer columns never fails where reading more succeeded.
             prop_assert!(
-                !b.is_ok() || c.is_ok(),
+                b.is_err() || c.is_ok(),
                 "read_with accepted what read_only refused"
             );
-            prop_assert!(!(a.is_ok() && b.is_ok()) || c.is_ok());
+            prop_assert!(a.is_err() || b.is_err() || c.is_ok());
             // The case file is unchanged and nothing was added next to it.
             prop_assert_eq!(&std::fs::read(&input).expect("case"), &bytes);
             prop_assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 2);

@@ -149,7 +149,8 @@ pub fn check_duration(seconds: f64, rate_hz: f64) -> Result<(), String> {
             MAX_SAMPLES_PER_CONDITION / rate_hz
         ));
     }
-    if !(samples + 1.0 >= MIN_SAMPLES_PER_CONDITION) {
+    let enough = samples + 1.0 >= MIN_SAMPLES_PER_CONDITION;
+    if !enough {
         return Err(format!(
             "{seconds} s at {rate_hz} Hz gives fewer than {MIN_SAMPLES_PER_CONDITION} samples; \
              at least {:e} s",
