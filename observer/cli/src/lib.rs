@@ -3,7 +3,7 @@
 //! - [`cli`]: one module per subcommand, each with `Args` and `run`;
 //! - [`report`]: scoring and `report.json` of `reproduce`;
 //! - [`figures`]: the paper's force plots as SVG;
-//! - [`bench`]: timing of the compiled dynamics against the numeric reference.
+//! - [`mod@bench`]: timing of the compiled dynamics against the numeric reference.
 //!
 //! The only crate that depends on clap, indicatif and plotters.
 #![forbid(unsafe_code)]

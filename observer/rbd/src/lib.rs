@@ -3,7 +3,7 @@
 //! - [`kinematics`]: poses and velocities of every body frame, and the generalized force of a
 //!   wrench: the one kinematics layer that the estimator, the simulator and the aerodynamics
 //!   share;
-//! - [`reference`]: an independent spatial-algebra RNEA/CRBA/Coriolis implementation, the
+//! - [`mod@reference`]: an independent spatial-algebra RNEA/CRBA/Coriolis implementation, the
 //!   check on the generated code and the engine behind `aerobat dynamics --model-file`.
 //!
 //! Model/Data separation as in Pinocchio: the model is constant, each caller owns its scratch.
