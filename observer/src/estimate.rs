@@ -1,6 +1,6 @@
-//! Force estimation from logs (DESIGN §5): the three modes of the momentum observer.
+//! Force estimation from logs (observer/doc/DESIGN.md §5): the three modes of the momentum observer.
 //!
-//! Each mode reads a log of DESIGN §6 (columns by name; any rig's log works), runs the
+//! Each mode reads a log of observer/doc/DESIGN.md §6 (columns by name; any rig's log works), runs the
 //! [`MomentumObserver`] over every sample and maps its residual r to a wrench:
 //!
 //! - [`Mode::Free`] (free flight): τ_known holds the motor torques only; the body rows of r are
@@ -74,7 +74,7 @@ pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
 /// cleaner velocity data (finer encoders, faster tracker) a larger K is better.
 pub const DEFAULT_GAIN: f64 = 800.0;
 
-/// Estimation mode (DESIGN §5).
+/// Estimation mode (observer/doc/DESIGN.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
     /// Free flight: body rows, kinematics only.

@@ -1,4 +1,4 @@
-//! CSV logs: validated reader and atomic writer (DESIGN §6).
+//! CSV logs: validated reader and atomic writer (observer/doc/DESIGN.md §6).
 //!
 //! A log is a CSV file with one header row and one row per sample. Columns are found by name:
 //! their order is free and extra columns are ignored, so a real rig's log runs through every
@@ -59,7 +59,7 @@ pub fn tau_column(coordinate: &str) -> String {
     format!("tau_{coordinate}")
 }
 
-/// Required columns of a rig log for a model (DESIGN §6), in a canonical order:
+/// Required columns of a rig log for a model (observer/doc/DESIGN.md §6), in a canonical order:
 /// the condition columns; for a floating base `r00 … r22`, `px py pz`, `wx wy wz`, `vx vy vz`;
 /// then `q_NAME` for every coordinate, `qd_NAME` for every coordinate, `tau_NAME` for every
 /// coordinate (model order); and with `load_cell` the six `lc_*` columns.

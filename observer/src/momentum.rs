@@ -1,4 +1,4 @@
-//! Generalized-momentum observer (DESIGN §5).
+//! Generalized-momentum observer (observer/doc/DESIGN.md §5).
 //!
 //! With p = M(q) v and the drift β = Cᵀ(q, v) v − G(q), the equations of motion give
 //! ṗ = τ_known + τ_ext + β (this uses Ṁ = C + Cᵀ). The observer

@@ -1,4 +1,4 @@
-//! The log format of DESIGN §6 on an Aerobat-shaped log: bit-exact round trip, columns found by
+//! The log format of observer/doc/DESIGN.md §6 on an Aerobat-shaped log: bit-exact round trip, columns found by
 //! name in any order, and each kind of bad log rejected with its line and column.
 
 use observer::log::{Log, LogError, TRUTH_COLUMNS, required_columns};

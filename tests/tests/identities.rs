@@ -1,4 +1,4 @@
-//! Property tests of the dynamics identities (DESIGN §9) on the COMPILED code of every model in
+//! Property tests of the dynamics identities (observer/doc/DESIGN.md §9) on the COMPILED code of every model in
 //! `models/`, against the independent numeric reference (`rbd::reference`).
 //!
 //! Every property runs [`common::CASES`] seeded cases per model. Tolerances are relative to the
@@ -14,7 +14,7 @@ use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
-/// Generated vs reference agreement (DESIGN §9).
+/// Generated vs reference agreement (observer/doc/DESIGN.md §9).
 const AGREE: f64 = 1e-10;
 /// Finite-difference identities (see the module docs).
 const FD: f64 = 1e-6;
@@ -106,7 +106,7 @@ pub fn check_rnea(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
 }
 
 /// Generated vs reference M (CRBA), C v (RNEA difference), G, and the C matrix itself (both
-/// follow DESIGN §4's formula).
+/// follow observer/doc/DESIGN.md §4's formula).
 pub fn check_agree(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
     let mut d = sub.data();
     let r = &sub.reference;

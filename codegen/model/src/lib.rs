@@ -1,4 +1,4 @@
-//! Stage 1 of the pipeline: parse and validate a model file (DESIGN §3).
+//! Stage 1 of the pipeline: parse and validate a model file (observer/doc/DESIGN.md §3).
 //!
 //! The output, [`Model`], is the constant description every later stage and
 //! the numeric reference work from. Nothing here panics on any input: every

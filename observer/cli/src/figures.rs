@@ -1,4 +1,4 @@
-//! SVG figures of the report (DESIGN §8).
+//! SVG figures of the report (observer/doc/DESIGN.md §8).
 //!
 //! One figure per force axis over two wingbeats (0–200 %): the downstroke shaded light grey
 //! and the upstroke darker grey, the measured force in black, the observer in cyan and the

@@ -1,4 +1,4 @@
-//! The reproduce study's scoring and report: RMSE tables, `report.json` (DESIGN §8).
+//! The reproduce study's scoring and report: RMSE tables, `report.json` (observer/doc/DESIGN.md §8).
 //!
 //! The orchestration lives in `cli::reproduce`; this module holds what can be tested in
 //! isolation: the error accumulators, the report schema, the printed table, and the

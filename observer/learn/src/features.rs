@@ -1,4 +1,4 @@
-//! Input features of the regression, computed from a log's columns (DESIGN §7).
+//! Input features of the regression, computed from a log's columns (observer/doc/DESIGN.md §7).
 
 use std::f64::consts::TAU;
 use std::fmt;
@@ -127,7 +127,7 @@ pub fn feature_row(
             out[..5].copy_from_slice(&[q_p.0, q_p.1, freq_hz, pitch_deg, wind_mps]);
         }
         FeatureSet::Phase => {
-            // φ = 2π f t (DESIGN §6): the log's time origin is the gait's phase origin.
+            // φ = 2π f t (observer/doc/DESIGN.md §6): the log's time origin is the gait's phase origin.
             let phi = TAU * freq_hz * t;
             let (s1, c1) = phi.sin_cos();
             // Double-angle identities: exact harmonics without a second sin_cos.

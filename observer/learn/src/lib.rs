@@ -1,4 +1,4 @@
-//! MLP force regression, trained and tested by condition (DESIGN §7).
+//! MLP force regression, trained and tested by condition (observer/doc/DESIGN.md §7).
 //!
 //! - [`features`]: the `paper` and `phase` input sets, computed from log columns;
 //! - [`dataset`]: feature rows and target forces of many logs, built from a data directory;
@@ -680,7 +680,7 @@ pub fn evaluate(
 }
 
 /// The inertia-compensated load-cell measurement of the aerodynamic force (the momentum
-/// observer in load-cell mode, DESIGN §5): the training target of the CLI and the report.
+/// observer in load-cell mode, observer/doc/DESIGN.md §5): the training target of the CLI and the report.
 pub fn load_cell_target(
     opts: observer::estimate::Options,
 ) -> impl Fn(&observer::log::Log) -> Result<Vec<[f64; 3]>, BoxError> + Sync {

@@ -1,4 +1,4 @@
-//! Seeded split of the conditions into training and test sets (DESIGN §7: never by sample).
+//! Seeded split of the conditions into training and test sets (observer/doc/DESIGN.md §7: never by sample).
 
 use rand::SeedableRng;
 use rand::seq::SliceRandom;

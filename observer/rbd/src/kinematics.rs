@@ -1,9 +1,9 @@
 //! Forward kinematics of a model's body tree, specialised for the simulator and the
 //! aerodynamics: world poses and velocities of every body frame, and the generalized force of
-//! a world-frame wrench (DESIGN §2, §4).
+//! a world-frame wrench (observer/doc/DESIGN.md §2, §4).
 //!
 //! This is deliberately small and allocation-free after construction: the rig simulator calls
-//! it several times per step. It follows the conventions of DESIGN §2: a body's joints are
+//! it several times per step. It follows the conventions of observer/doc/DESIGN.md §2: a body's joints are
 //! elementary rotations about axes given in the frame reached so far, all at the body's joint
 //! frame origin; `v = [ω_B (body), ṗ_B (world), θ̇]` for a floating base.
 

@@ -1,4 +1,4 @@
-//! Quasi-steady blade-element aerodynamics, the synthetic ground truth (DESIGN §6).
+//! Quasi-steady blade-element aerodynamics, the synthetic ground truth (observer/doc/DESIGN.md §6).
 //!
 //! # Model
 //! Each surface of the model's `aero` section is a flat plate in its body's x–y plane (normal
@@ -29,7 +29,7 @@
 //! itself, since the fit is only defined on 0–90°).
 //!
 //! # Outputs
-//! The generalized force τ_aero = Σ J_xᵀ f (DESIGN §4), and the total aerodynamic wrench: the
+//! The generalized force τ_aero = Σ J_xᵀ f (observer/doc/DESIGN.md §4), and the total aerodynamic wrench: the
 //! force in the world frame and the torque about the body (root) origin in the body frame. Both
 //! wrench parts are exactly the body rows of τ_aero (ṗ_B rows and ω_B rows), which is what the
 //! observer's free-flight and load-cell modes estimate.

@@ -1,4 +1,4 @@
-//! The flapping gait: joint angle trajectories of the crank phase (DESIGN §6).
+//! The flapping gait: joint angle trajectories of the crank phase (observer/doc/DESIGN.md §6).
 //!
 //! Read from the model file's `gait` section. The crank phase is φ = 2π f t and each joint
 //! angle (rad) is one harmonic term
@@ -9,7 +9,7 @@
 //! ```
 //!
 //! or `{"same_as": "OTHER"}`, which copies another coordinate's values. Aerobat's right side
-//! copies the left: its mirrored joint axes (DESIGN §2) turn equal angles into
+//! copies the left: its mirrored joint axes (observer/doc/DESIGN.md §2) turn equal angles into
 //! mirror-symmetric motion.
 //!
 //! **Downstroke.** The downstroke is the half of the wingbeat in which the stroke coordinate
@@ -372,7 +372,7 @@ mod tests {
         names.iter().map(|s| s.to_string()).collect()
     }
 
-    /// DESIGN §6 at φ = 0, written out independently of the model file.
+    /// observer/doc/DESIGN.md §6 at φ = 0, written out independently of the model file.
     #[test]
     fn design_values_at_phase_zero() {
         let g = Gait::from_model(&aerobat()).expect("gait");

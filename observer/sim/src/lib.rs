@@ -1,4 +1,4 @@
-//! Simulator of the tethered rig and of free flight (DESIGN §6).
+//! Simulator of the tethered rig and of free flight (observer/doc/DESIGN.md §6).
 //!
 //! # Dynamics and integration
 //! `M(q) v̇ + C(q, v) v + G(q) = τ_motor + τ_aero + τ_ext` with the compiled model `D`
@@ -15,7 +15,7 @@
 //!   joint block moves: θ̈ = M_jj⁻¹ (τ_j − (C v + G)_j) (8×8 Cholesky). The clamp's
 //!   generalized force is what the body rows then need:
 //!   τ_clamp = (M v̇ + C v + G − τ_aero)_body. Its ω_B rows are the torque about the body origin
-//!   in the body frame and its ṗ_B rows the force in the world frame (DESIGN §4), so the load
+//!   in the body frame and its ṗ_B rows the force in the world frame (observer/doc/DESIGN.md §4), so the load
 //!   cell, which reads the wrench the robot exerts on the sensor in the body frame about the
 //!   body origin, is `lc_f = −R_Bᵀ τ_clamp[3..6]`, `lc_t = −τ_clamp[0..3]`.
 //!
@@ -154,7 +154,7 @@ pub trait Trajectory<const NJ: usize> {
     );
 }
 
-/// The model's gait ([`crate::gait::Gait`], DESIGN §6) at one flapping frequency.
+/// The model's gait ([`crate::gait::Gait`], observer/doc/DESIGN.md §6) at one flapping frequency.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SineGait {
     /// The gait of the model's `gait` section.

@@ -1,4 +1,4 @@
-//! Synthetic experiments: one simulated condition → one log (DESIGN §6), and the whole grid →
+//! Synthetic experiments: one simulated condition → one log (observer/doc/DESIGN.md §6), and the whole grid →
 //! a directory of logs plus `manifest.json`.
 
 use super::{Condition, RigKind, SimError, SimOptions, Simulator, SineGait};
@@ -226,7 +226,7 @@ impl RigConfig {
     }
 }
 
-/// Columns of a synthetic log: the required columns of DESIGN §6 (with `lc_*` on the
+/// Columns of a synthetic log: the required columns of observer/doc/DESIGN.md §6 (with `lc_*` on the
 /// tethered rig) followed by the truth columns.
 pub fn log_columns(model: &Model, rig: RigKind) -> Vec<String> {
     let coords: Vec<&str> = model.coordinates.iter().map(String::as_str).collect();

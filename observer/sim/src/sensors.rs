@@ -1,4 +1,4 @@
-//! Sensor models: load cell and encoders (DESIGN §6).
+//! Sensor models: load cell and encoders (observer/doc/DESIGN.md §6).
 //!
 //! Everything random draws from a [`SensorRng`] (ChaCha8) seeded from a `u64`, so the same
 //! seed gives bit-identical measurements on every machine. Give each simulated condition its
@@ -59,7 +59,7 @@ pub const DEFAULT_VELOCITY_BANDWIDTH_HZ: f64 = 40.0;
 /// A 6-axis load cell: `measured = true + bias + noise`, noise white Gaussian per axis.
 ///
 /// The wrench is `[fx, fy, fz, tx, ty, tz]` (N, N·m), in whatever frame the caller uses (the
-/// rig logs the body frame about the body origin, DESIGN §6).
+/// rig logs the body frame about the body origin, observer/doc/DESIGN.md §6).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadCell {
     /// Force noise standard deviation per axis (N).

@@ -1,4 +1,4 @@
-//! The three estimation modes against simulated ground truth (DESIGN §5): NRMSE of the force
+//! The three estimation modes against simulated ground truth (observer/doc/DESIGN.md §5): NRMSE of the force
 //! (RMSE over the RMS of the true force vector; per axis printed too). The first 50 ms
 //! (the observer's start-up from r = 0) are excluded.
 mod sim_support;

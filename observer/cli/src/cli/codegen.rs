@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// Arguments of `aerobat codegen`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Model file (JSON, DESIGN §3).
+    /// Model file (JSON, observer/doc/DESIGN.md §3).
     #[arg(long)]
     pub model: PathBuf,
     /// Output directory (created if missing).

@@ -1,5 +1,5 @@
 //! `aerobat generate`: simulate the rig over the condition grid, one log per condition plus
-//! `manifest.json` (DESIGN §6).
+//! `manifest.json` (observer/doc/DESIGN.md §6).
 
 use super::CliResult;
 use sim::{GenerateOptions, Grid, RigKind, aerobat_model, generate_grid};

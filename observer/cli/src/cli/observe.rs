@@ -12,7 +12,7 @@ use std::path::PathBuf;
 /// Arguments of `aerobat observe`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Input log (CSV, DESIGN §6).
+    /// Input log (CSV, observer/doc/DESIGN.md §6).
     #[arg(long)]
     pub log: PathBuf,
     /// Estimation mode: free, loadcell or joints.

@@ -1,4 +1,4 @@
-//! `aerobat reproduce`: the paper's study end to end (DESIGN §8).
+//! `aerobat reproduce`: the paper's study end to end (observer/doc/DESIGN.md §8).
 //!
 //! Stages: generate the grid's logs → read them back and run the observer in the load-cell
 //! and joints-only modes → train the MLP on the training conditions with both feature sets →

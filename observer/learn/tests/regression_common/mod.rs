@@ -1,4 +1,4 @@
-//! Synthetic logs shaped like the rig's (DESIGN §6), shared by the regression tests.
+//! Synthetic logs shaped like the rig's (observer/doc/DESIGN.md §6), shared by the regression tests.
 #![allow(dead_code)]
 
 use std::f64::consts::TAU;

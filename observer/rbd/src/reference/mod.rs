@@ -1,6 +1,6 @@
 //! Independent numeric rigid-body dynamics, evaluated at run time from a parsed [`Model`].
 //!
-//! This is the project's check on the generator (DESIGN §9) and the "interpreted" engine behind
+//! This is the project's check on the generator (observer/doc/DESIGN.md §9) and the "interpreted" engine behind
 //! `aerobat dynamics --model-file`. It shares no code with the symbolic derivation in `codegen`:
 //! it uses spatial algebra (Featherstone) evaluated with `f64` and nalgebra.
 //!
@@ -18,7 +18,7 @@
 //!   parent.
 //! - Each velocity coordinate k has a motion-subspace column S_k = [s_ω; s_v] (a twist about the
 //!   frame origin). For a revolute joint with world axis ω̂ through the body origin o:
-//!   S = [ω̂; o × ω̂]. For the floating base (v = [ω_B body, ṗ_B world, θ̇], DESIGN §2): the
+//!   S = [ω̂; o × ω̂]. For the floating base (v = [ω_B body, ṗ_B world, θ̇], observer/doc/DESIGN.md §2): the
 //!   angular columns are [R_B e_i; 0] and the linear columns [0; e_i].
 //! - Ṡ_k = V_k × S_k (V_k the spatial velocity of the link carrying joint k) for body-attached
 //!   columns; the base's linear columns are fixed in the world, so their Ṡ is 0.
@@ -26,7 +26,7 @@
 //!   [0; g e3] for gravity; f_b = I_b A_b + V_b ×* I_b V_b; forces summed up the tree; τ_k = S_kᵀ f.
 //! - **CRBA**: M_ij = S_iᵀ Ic_b S_j with Ic_b the composite inertia of the subtree of the body
 //!   carrying the deeper of the two joints.
-//! - **Coriolis matrix**: DESIGN §4's formula
+//! - **Coriolis matrix**: observer/doc/DESIGN.md §4's formula
 //!   C = Σ_F m_F J_Fᵀ J̇_F + W_Fᵀ (I_F Ẇ_F − S(I_F ω_F) W_F), with J̇ and Ẇ analytic:
 //!   J̇_k = ṡ_v + ṡ_ω × x + s_ω × ẋ and Ẇ_k = R_Fᵀ ṡ_ω − ω_F × W_k, so Ṁ = C + Cᵀ exactly.
 //!
@@ -621,7 +621,7 @@ impl Reference {
         out
     }
 
-    /// Coriolis matrix C(q, v) by DESIGN §4's formula (Ṁ = C + Cᵀ exactly), into `out`.
+    /// Coriolis matrix C(q, v) by observer/doc/DESIGN.md §4's formula (Ṁ = C + Cᵀ exactly), into `out`.
     pub fn coriolis_matrix_into(
         &self,
         d: &mut Data,
@@ -662,7 +662,7 @@ impl Reference {
         }
     }
 
-    /// Coriolis matrix C(q, v) (DESIGN §4). Allocates the result only.
+    /// Coriolis matrix C(q, v) (observer/doc/DESIGN.md §4). Allocates the result only.
     pub fn coriolis_matrix(&self, d: &mut Data, q: &State, v: &DVector<f64>) -> DMatrix<f64> {
         let mut out = DMatrix::zeros(self.nv, self.nv);
         self.coriolis_matrix_into(d, q, v, &mut out);
