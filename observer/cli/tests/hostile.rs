@@ -111,6 +111,30 @@ fn run_limited(args: &[&str], limit: Duration) -> Option<Output> {
     wait_limited(child, limit)
 }
 
+/// `observe --log LOG --mode MODE --out OUT`.
+fn observe(log: &Path, mode: &str, out: &Path) -> Output {
+    run(&["observe", "--log", s(log), "--mode", mode, "--out", s(out)])
+}
+
+/// `train` with a tiny network for one epoch (seconds), plus `extra` flags.
+fn train_quick(data: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "train",
+        "--data",
+        s(data),
+        "--out",
+        s(out),
+        "--epochs",
+        "1",
+        "--hidden",
+        "4",
+        "--test-fraction",
+        "0.5",
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 // 1. `--out` equal to an input.
 
 #[test]
@@ -119,47 +143,19 @@ fn item1_out_equal_to_input_is_refused_and_input_kept() {
     let log = d.path().join("x.csv");
     std::fs::copy(log0(), &log).expect("copy");
     let before = std::fs::read(&log).expect("read");
-    let o = run(&[
-        "observe",
-        "--log",
-        s(&log),
-        "--mode",
-        "loadcell",
-        "--out",
-        s(&log),
-    ]);
+    let o = observe(&log, "loadcell", &log);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("is also an input"), "{}", stderr(&o));
     // The same file through `..`.
     std::fs::create_dir(d.path().join("sub")).expect("mkdir");
     let dotted = d.path().join("sub/../x.csv");
-    let o = run(&[
-        "observe",
-        "--log",
-        s(&log),
-        "--mode",
-        "joints",
-        "--out",
-        s(&dotted),
-    ]);
+    let o = observe(&log, "joints", &dotted);
     assert!(!o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read(&log).expect("read"), before);
 
     // predict: a model trained quickly, then --out = --log and --out = --model.
     let model = d.path().join("m.json");
-    let o = run(&[
-        "train",
-        "--data",
-        s(data()),
-        "--out",
-        s(&model),
-        "--epochs",
-        "1",
-        "--hidden",
-        "4",
-        "--test-fraction",
-        "0.5",
-    ]);
+    let o = train_quick(data(), &model, &[]);
     assert!(o.status.success(), "train: {}", stderr(&o));
     let model_before = std::fs::read(&model).expect("model");
     let o = run(&[
@@ -193,19 +189,7 @@ fn item1_out_equal_to_input_is_refused_and_input_kept() {
     }
     let manifest = std::fs::read(data_copy.join("manifest.json")).expect("read");
     for target in ["manifest.json", "cond_001.csv"] {
-        let o = run(&[
-            "train",
-            "--data",
-            s(&data_copy),
-            "--out",
-            s(&data_copy.join(target)),
-            "--epochs",
-            "1",
-            "--hidden",
-            "4",
-            "--test-fraction",
-            "0.5",
-        ]);
+        let o = train_quick(&data_copy, &data_copy.join(target), &[]);
         assert!(!o.status.success(), "train --out {target}");
         assert!(stderr(&o).contains("is also an input"), "{}", stderr(&o));
     }
@@ -252,15 +236,7 @@ fn item2_outputs_refuse_links_read_only_files_and_dash_is_stdout() {
     std::fs::write(&victim, b"keep\n").expect("write");
     let link = d.path().join("link.csv");
     std::os::unix::fs::symlink(&victim, &link).expect("symlink");
-    let o = run(&[
-        "observe",
-        "--log",
-        s(&log0()),
-        "--mode",
-        "joints",
-        "--out",
-        s(&link),
-    ]);
+    let o = observe(&log0(), "joints", &link);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("symbolic link"), "{}", stderr(&o));
     assert!(
@@ -274,15 +250,7 @@ fn item2_outputs_refuse_links_read_only_files_and_dash_is_stdout() {
     let ro = d.path().join("ro.csv");
     std::fs::write(&ro, b"ro\n").expect("write");
     std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o444)).expect("chmod");
-    let o = run(&[
-        "observe",
-        "--log",
-        s(&log0()),
-        "--mode",
-        "joints",
-        "--out",
-        s(&ro),
-    ]);
+    let o = observe(&log0(), "joints", &ro);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("read-only"), "{}", stderr(&o));
     let m = std::fs::metadata(&ro).expect("meta");
@@ -293,29 +261,13 @@ fn item2_outputs_refuse_links_read_only_files_and_dash_is_stdout() {
     let fifo = d.path().join("fifo");
     let made = Command::new("mkfifo").arg(&fifo).status();
     if made.is_ok_and(|s| s.success()) {
-        let o = run(&[
-            "observe",
-            "--log",
-            s(&log0()),
-            "--mode",
-            "joints",
-            "--out",
-            s(&fifo),
-        ]);
+        let o = observe(&log0(), "joints", &fifo);
         assert!(!o.status.success());
         assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
         assert!(!std::fs::metadata(&fifo).expect("fifo").is_file());
     }
 
-    let o = run(&[
-        "observe",
-        "--log",
-        s(&log0()),
-        "--mode",
-        "joints",
-        "--out",
-        "-",
-    ]);
+    let o = observe(&log0(), "joints", Path::new("-"));
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
@@ -348,19 +300,7 @@ fn item3_invalid_rotations_are_rejected_in_every_mode_and_in_predict() {
         "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22",
     ];
     let model = d.path().join("m.json");
-    let o = run(&[
-        "train",
-        "--data",
-        s(data()),
-        "--out",
-        s(&model),
-        "--epochs",
-        "1",
-        "--hidden",
-        "4",
-        "--test-fraction",
-        "0.5",
-    ]);
+    let o = train_quick(data(), &model, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     for (tag, r) in bad {
         let p = edited_log(d.path(), &format!("{tag}.csv"), |t| {
@@ -372,7 +312,7 @@ fn item3_invalid_rotations_are_rejected_in_every_mode_and_in_predict() {
         });
         for mode in ["free", "loadcell", "joints"] {
             let out = d.path().join(format!("{tag}-{mode}.csv"));
-            let o = run(&["observe", "--log", s(&p), "--mode", mode, "--out", s(&out)]);
+            let o = observe(&p, mode, &out);
             assert!(!o.status.success(), "{tag} {mode}");
             let e = stderr(&o);
             assert!(
@@ -592,33 +532,27 @@ fn item6_sigint_and_reruns_leave_no_temporary_or_stale_files() {
         .filter(|n| n.starts_with('.'))
         .collect();
     assert!(hidden.is_empty(), "left behind: {hidden:?}");
+    let small_grid = |out: &Path| {
+        let o = run(&[
+            "generate",
+            "--out",
+            s(out),
+            "--grid",
+            "f=3:wind=1,2:pitch=0",
+            "--seconds",
+            "0.05",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
 
     // Leftovers of an earlier killed run (any writer's naming) go on the next run, and a
     // smaller grid removes the larger grid's logs.
-    let o = run(&[
-        "generate",
-        "--out",
-        s(&out),
-        "--grid",
-        "f=3:wind=1,2:pitch=0",
-        "--seconds",
-        "0.05",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    small_grid(&out);
     std::fs::write(out.join(".cond_000.csv.tmp.4242.0"), b"old temp").expect("write");
     std::fs::write(out.join(".cond_001.csv.aerobat-AbC123.tmp"), b"old temp").expect("write");
     std::fs::write(out.join("cond_007.csv"), b"stale").expect("write");
     std::fs::write(out.join("notes.txt"), b"user file").expect("write");
-    let o = run(&[
-        "generate",
-        "--out",
-        s(&out),
-        "--grid",
-        "f=3:wind=1,2:pitch=0",
-        "--seconds",
-        "0.05",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    small_grid(&out);
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .expect("dir")
         .flatten()
@@ -647,15 +581,7 @@ fn item7_time_gap_is_reported_at_its_own_line() {
         }
         lines.join("\n") + "\n"
     });
-    let o = run(&[
-        "observe",
-        "--log",
-        s(&p),
-        "--mode",
-        "joints",
-        "--out",
-        s(&d.path().join("o.csv")),
-    ]);
+    let o = observe(&p, "joints", &d.path().join("o.csv"));
     assert!(!o.status.success());
     assert!(stderr(&o).contains(":102: column 't'"), "{}", stderr(&o));
 }
@@ -670,30 +596,14 @@ fn item7_condition_change_and_wrong_mode_are_warned() {
         }
         t
     });
-    let o = run(&[
-        "observe",
-        "--log",
-        s(&p),
-        "--mode",
-        "joints",
-        "--out",
-        s(&d.path().join("a.csv")),
-    ]);
+    let o = observe(&p, "joints", &d.path().join("a.csv"));
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("column 'freq_hz' changes at line 52"),
         "{}",
         stderr(&o)
     );
-    let o = run(&[
-        "observe",
-        "--log",
-        s(&log0()),
-        "--mode",
-        "free",
-        "--out",
-        s(&d.path().join("b.csv")),
-    ]);
+    let o = observe(&log0(), "free", &d.path().join("b.csv"));
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("--mode free on a log whose base never moves"),
@@ -739,17 +649,7 @@ fn item7_train_arguments_and_manifest_paths_are_validated() {
         ),
     ] {
         std::fs::write(dir.join("manifest.json"), manifest).expect("write");
-        let o = run(&[
-            "train",
-            "--data",
-            s(&dir),
-            "--out",
-            s(&out),
-            "--epochs",
-            "1",
-            "--hidden",
-            "4",
-        ]);
+        let o = train_quick(&dir, &out, &[]);
         assert!(!o.status.success());
         assert!(stderr(&o).contains(why), "{}", stderr(&o));
     }
@@ -758,21 +658,7 @@ fn item7_train_arguments_and_manifest_paths_are_validated() {
 #[test]
 fn item7_nrmse_of_a_zero_truth_axis_prints_n_a() {
     let d = tmp("na");
-    let o = run(&[
-        "train",
-        "--data",
-        s(data()),
-        "--out",
-        s(&d.path().join("m.json")),
-        "--epochs",
-        "1",
-        "--hidden",
-        "4",
-        "--test-fraction",
-        "0.5",
-        "--target",
-        "truth",
-    ]);
+    let o = train_quick(data(), &d.path().join("m.json"), &["--target", "truth"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
     let line = e
