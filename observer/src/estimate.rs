@@ -46,8 +46,7 @@ use model::Model;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use rbd::kinematics::{Frames, Kinematics};
 
-/// Boxed error of the estimation functions.
-pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
+use crate::Error;
 
 /// Default gain (rad/s) of the real-time observer ([`Options::causal`], logged velocities):
 /// K = 800 rad/s (127 Hz cut-off) on every channel. Offline processing uses
@@ -209,7 +208,7 @@ pub struct Estimate {
 }
 
 /// Runs the observer over a log of the Aerobat (the compiled `generated::aerobat` model).
-pub fn estimate_log(log: &Log, mode: Mode, opts: &Options) -> Result<Estimate, BoxError> {
+pub fn estimate_log(log: &Log, mode: Mode, opts: &Options) -> Result<Estimate, Error> {
     let model = crate::aerobat_model()?;
     estimate_log_with::<generated::aerobat::Model, 8, 14>(&model, log, mode, opts)
 }
@@ -379,7 +378,7 @@ pub struct CopFit {
 
 impl CopFit {
     /// Finds the sides and their centres of pressure.
-    pub fn new(model: &Model) -> Result<Self, String> {
+    pub fn new(model: &Model) -> Result<Self, Error> {
         let kin = Kinematics::new(model);
         let sides = sides(model, &kin)?;
         Ok(CopFit {
@@ -456,7 +455,7 @@ pub fn sample_interval(log: &Log) -> Result<f64, LogError> {
 /// Checks every row's `r00`..`r22` to the tolerance of `aerobat dynamics`
 /// ([`rbd::kinematics::check_rotation`]): R = 0, 2I or a reflection would otherwise give
 /// plausible-looking forces. A log without rotation columns passes.
-pub fn check_rotations(log: &Log) -> Result<(), String> {
+pub fn check_rotations(log: &Log) -> Result<(), Error> {
     let names = [
         "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22",
     ];
@@ -467,8 +466,9 @@ pub fn check_rotations(log: &Log) -> Result<(), String> {
     #[allow(clippy::needless_range_loop)] // k indexes nine columns at once
     for k in 0..log.len() {
         let r = Matrix3::from_fn(|i, j| cols[3 * i + j][k]);
-        rbd::kinematics::check_rotation(&r)
-            .map_err(|e| format!("log line {}: columns 'r00'..'r22': {e}", k + 2))?;
+        rbd::kinematics::check_rotation(&r).map_err(|e| {
+            Error::Invalid(format!("log line {}: columns 'r00'..'r22': {e}", k + 2))
+        })?;
     }
     Ok(())
 }
@@ -519,7 +519,7 @@ pub fn estimate_log_with<D, const NJ: usize, const NV: usize>(
     log: &Log,
     mode: Mode,
     opts: &Options,
-) -> Result<Estimate, BoxError>
+) -> Result<Estimate, Error>
 where
     D: Dynamics<NV, Config = FloatingConfig<NJ>>,
 {

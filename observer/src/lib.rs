@@ -19,6 +19,36 @@ pub mod momentum;
 pub mod output;
 pub mod progress;
 
+/// The error of this crate's operations: the position-tagged log error, the observer's, the
+/// model file's, or an invalid input described in words. `main` of the CLI reports it.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A log is malformed or holds a bad value (file, line, column).
+    #[error(transparent)]
+    Log(#[from] log::LogError),
+    /// The observer rejected a parameter or a sample.
+    #[error(transparent)]
+    Observer(#[from] momentum::ObserverError),
+    /// The model file is invalid.
+    #[error(transparent)]
+    Model(#[from] model::ModelError),
+    /// Any other invalid input, described in words (names the line where it has one).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl From<String> for Error {
+    fn from(s: String) -> Self {
+        Error::Invalid(s)
+    }
+}
+
+impl From<&str> for Error {
+    fn from(s: &str) -> Self {
+        Error::Invalid(s.to_string())
+    }
+}
+
 /// The Aerobat model file that `generated::aerobat` was compiled from, embedded in the binary
 /// (so that nothing looks for the models directory at run time).
 pub const AEROBAT_JSON: &str = include_str!("../../models/aerobat.json");

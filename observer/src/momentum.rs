@@ -36,7 +36,6 @@
 
 use generated::{Dynamics, FixedConfig, FloatingConfig};
 use nalgebra::SVector;
-use std::fmt;
 use std::marker::PhantomData;
 
 /// Default sampling rate of the observer (Hz), the rig's 7 kHz.
@@ -63,11 +62,13 @@ impl<const NJ: usize> CheckFinite for FixedConfig<NJ> {
 }
 
 /// A rejected observer input or configuration.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ObserverError {
     /// The gain or rate is not finite and positive.
+    #[error("observer: {0}")]
     BadParameter(String),
     /// An input sample holds NaN or infinity (`what` names it); the state is unchanged.
+    #[error("observer: sample {sample}: non-finite {what}; sample rejected")]
     NonFinite {
         /// Which input: `q`, `v`, `tau_known`, `tau_held`, or a derived quantity.
         what: &'static str,
@@ -75,22 +76,6 @@ pub enum ObserverError {
         sample: u64,
     },
 }
-
-impl fmt::Display for ObserverError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ObserverError::BadParameter(m) => write!(f, "observer: {m}"),
-            ObserverError::NonFinite { what, sample } => {
-                write!(
-                    f,
-                    "observer: sample {sample}: non-finite {what}; sample rejected"
-                )
-            }
-        }
-    }
-}
-
-impl std::error::Error for ObserverError {}
 
 /// Discrete-time generalized-momentum observer for the compiled model `D`.
 ///

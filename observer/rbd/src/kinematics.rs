@@ -10,9 +10,11 @@
 use model::{Base, Model};
 use nalgebra::{Matrix3, Vector3};
 
-/// Rotation by `angle` about the unit `axis` (Rodrigues).
+/// Rotation by `angle` about the unit `axis` (Rodrigues), with the generated code's sin/cos:
+/// the one rotation formula of every kinematics in the project (this layer, the numeric
+/// reference, the rig's clamp).
 pub fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = generated::sin_cos(angle);
     let k = skew(axis);
     Matrix3::identity() + k * s + k * k * (1.0 - c)
 }
@@ -89,10 +91,7 @@ impl KJoint {
                 r.set_column(i, &(ci * c + cj * s));
                 r.set_column(j, &(cj * c - ci * s));
             }
-            None => {
-                let k = skew(&self.axis);
-                *r *= Matrix3::identity() + k * s + k * k * (1.0 - c);
-            }
+            None => *r *= axis_rotation(&self.axis, angle),
         }
     }
 }

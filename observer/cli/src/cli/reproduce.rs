@@ -344,12 +344,12 @@ fn observe_condition(
 ) -> Result<Condition, Box<dyn std::error::Error + Send + Sync>> {
     let path = dir.join(&entry.file);
     let log = Log::read(&path)?;
-    let named = |e: Box<dyn std::error::Error + Send + Sync>| format!("{}: {e}", path.display());
+    let named = |e: observer::Error| format!("{}: {e}", path.display());
     let measured = estimate::estimate_log(&log, Mode::LoadCell, opts).map_err(named)?;
     let joints = estimate::estimate_log(&log, Mode::Joints, opts).map_err(named)?;
     let realtime = estimate::Options::causal(estimate::DEFAULT_GAIN);
     let causal = estimate::estimate_log(&log, Mode::LoadCell, &realtime).map_err(named)?;
-    let truth = regression::truth_target(&log).map_err(named)?;
+    let truth = regression::truth_target(&log).map_err(|e| format!("{}: {e}", path.display()))?;
     let paper = regression::features_from_log(&log, FeatureSet::Paper)
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let phase = regression::features_from_log(&log, FeatureSet::Phase)

@@ -45,7 +45,7 @@
 //! [`Reference::angular_jacobian_body`] (ω_F in F's frame = W v, τ = Wᵀ n) read the result.
 
 use model::{Base, Model};
-use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Unit, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Unit, Vector3};
 
 #[cfg(test)]
 mod tests;
@@ -356,7 +356,7 @@ impl Reference {
                     omega += axis_w * v[k];
                 }
                 let angle = q.joints[j.coordinate];
-                rot *= Rotation3::from_axis_angle(&j.axis, angle).into_inner();
+                rot *= crate::kinematics::axis_rotation(&j.axis, angle);
             }
             d.rot[b] = rot;
             d.pos[b] = pos;

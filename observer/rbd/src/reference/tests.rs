@@ -1,7 +1,7 @@
 //! Self-consistency and closed-form tests of the numeric reference.
 
 use super::*;
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
