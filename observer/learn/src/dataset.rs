@@ -9,9 +9,6 @@ use super::Error;
 use super::features::{FeatureSet, Features, features_from_log};
 use observer::log::Log;
 
-/// Error type a target function may return.
-pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
-
 /// Which samples of a log enter the training set.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, Deserialize)]
 pub struct Sampling {
@@ -194,7 +191,7 @@ pub fn log_path(dir: &Path, entry: &ManifestEntry) -> PathBuf {
 
 /// The true aerodynamic force of a synthetic log (`aero_fx`, `aero_fy`, `aero_fz`), for
 /// evaluation only.
-pub fn truth_target(log: &Log) -> Result<Vec<[f64; 3]>, BoxError> {
+pub fn truth_target(log: &Log) -> Result<Vec<[f64; 3]>, Error> {
     let fx = log.require("aero_fx")?;
     let fy = log.require("aero_fy")?;
     let fz = log.require("aero_fz")?;
@@ -212,7 +209,7 @@ pub fn build_dataset<F>(
     target: F,
 ) -> Result<Dataset, Error>
 where
-    F: Fn(&Log) -> Result<Vec<[f64; 3]>, BoxError> + Sync,
+    F: Fn(&Log) -> Result<Vec<[f64; 3]>, Error> + Sync,
 {
     let parts: Vec<Result<Dataset, Error>> = entries
         .par_iter()

@@ -23,7 +23,6 @@ pub mod mlp;
 pub mod norm;
 pub mod split;
 
-use std::fmt;
 use std::time::Instant;
 
 use observer::progress::Progress;
@@ -33,8 +32,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 pub use dataset::{
-    BoxError, Dataset, ManifestEntry, Sampling, build_dataset, log_path, read_manifest,
-    truth_target,
+    Dataset, ManifestEntry, Sampling, build_dataset, log_path, read_manifest, truth_target,
 };
 pub use features::{FeatureSet, Features, feature_row, features_from_log};
 pub use mlp::Mlp;
@@ -45,7 +43,8 @@ use adam::Adam;
 use mlp::Workspace;
 
 /// A regression error: bad configuration, bad data, or a bad model file.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
 pub struct Error(String);
 
 impl Error {
@@ -55,13 +54,23 @@ impl Error {
     }
 }
 
-impl fmt::Display for Error {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+impl From<observer::Error> for Error {
+    fn from(e: observer::Error) -> Self {
+        Error(e.to_string())
     }
 }
 
-impl std::error::Error for Error {}
+impl From<observer::log::LogError> for Error {
+    fn from(e: observer::log::LogError) -> Self {
+        Error(e.to_string())
+    }
+}
+
+impl From<sim::Error> for Error {
+    fn from(e: sim::Error) -> Self {
+        Error(e.to_string())
+    }
+}
 
 /// Names of the network's outputs: the force in N, world frame.
 pub const OUTPUTS: [&str; 3] = ["fx", "fy", "fz"];
@@ -619,8 +628,7 @@ pub fn percent(x: Option<f64>) -> String {
 }
 
 /// A reference force for evaluation: given a log, one force per sample.
-pub type ReferenceFn<'a> =
-    &'a (dyn Fn(&observer::log::Log) -> Result<Vec<[f64; 3]>, BoxError> + Sync);
+pub type ReferenceFn<'a> = &'a (dyn Fn(&observer::log::Log) -> Result<Vec<[f64; 3]>, Error> + Sync);
 
 /// Evaluates `model` on every sample of the listed logs after `warmup_s` (full rate, no
 /// downsampling) against each reference in `references`; returns one pooled accumulator per
@@ -683,7 +691,7 @@ pub fn evaluate(
 /// observer in load-cell mode, observer/doc/DESIGN.md §5): the training target of the CLI and the report.
 pub fn load_cell_target(
     opts: observer::estimate::Options,
-) -> impl Fn(&observer::log::Log) -> Result<Vec<[f64; 3]>, BoxError> + Sync {
+) -> impl Fn(&observer::log::Log) -> Result<Vec<[f64; 3]>, Error> + Sync {
     move |log| {
         Ok(observer::estimate::estimate_log(log, observer::estimate::Mode::LoadCell, &opts)?.force)
     }

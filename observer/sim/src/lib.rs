@@ -41,8 +41,8 @@ pub mod sensors;
 pub use rbd::kinematics;
 
 pub use rig::{
-    BoxError, GenerateOptions, Grid, Manifest, ManifestEntry, RigConfig, aerobat_model,
-    generate_grid, generate_grid_with, log_columns, simulate_log,
+    GenerateOptions, Grid, Manifest, ManifestEntry, RigConfig, aerobat_model, generate_grid,
+    generate_grid_with, log_columns, simulate_log,
 };
 
 use crate::aero::{Aero, AeroData, Wrench};
@@ -225,17 +225,47 @@ pub struct Sample<const NJ: usize, const NV: usize> {
     pub tau_aero: SVector<f64, NV>,
 }
 
-/// A rejected simulation setup, or a run that diverged.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SimError(pub String);
+/// The error of this crate: a rejected simulation setup, a run that diverged, or a problem
+/// with the files it reads and writes. One type for the whole crate; `main` reports it.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A setup that cannot be simulated, or a run that diverged.
+    #[error("simulation: {0}")]
+    Sim(String),
+    /// The estimator's error (a log, the embedded model).
+    #[error(transparent)]
+    Observer(#[from] observer::Error),
+    /// A log error.
+    #[error(transparent)]
+    Log(#[from] observer::log::LogError),
+    /// The model file.
+    #[error(transparent)]
+    Model(#[from] model::ModelError),
+    /// The model's `gait` section.
+    #[error(transparent)]
+    Gait(#[from] gait::GaitError),
+    /// The model's `sensors` section.
+    #[error(transparent)]
+    Sensors(#[from] sensors::SensorConfigError),
+    /// JSON (the manifest).
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// Any other invalid input or failed file operation, described in words (naming the file).
+    #[error("{0}")]
+    Invalid(String),
+}
 
-impl std::fmt::Display for SimError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "simulation: {}", self.0)
+impl From<String> for Error {
+    fn from(s: String) -> Self {
+        Error::Invalid(s)
     }
 }
 
-impl std::error::Error for SimError {}
+impl From<&str> for Error {
+    fn from(s: &str) -> Self {
+        Error::Invalid(s.to_string())
+    }
+}
 
 /// The rig simulator for the compiled model `D` (NV = 6 + NJ, floating base).
 pub struct Simulator<D, const NJ: usize, const NV: usize> {
@@ -316,9 +346,9 @@ where
 {
     /// A simulator for `model`, which must be the model `D` was compiled from (checked on
     /// coordinates and base) and carry an `aero` section.
-    pub fn new(model: &Model) -> Result<Self, SimError> {
+    pub fn new(model: &Model) -> Result<Self, Error> {
         if NV != NJ + 6 || !D::FLOATING || model.nv() != NV {
-            return Err(SimError(format!(
+            return Err(Error::Sim(format!(
                 "model '{}' (nv = {}) does not match the compiled model '{}' (nv = {NV}, floating base needed)",
                 model.name,
                 model.nv(),
@@ -331,7 +361,7 @@ where
             .map(String::as_str)
             .ne(D::COORDINATES.iter().copied())
         {
-            return Err(SimError(format!(
+            return Err(Error::Sim(format!(
                 "model '{}': coordinates {:?} differ from the compiled model's {:?}",
                 model.name,
                 model.coordinates,
@@ -339,7 +369,7 @@ where
             )));
         }
         let kin = Kinematics::new(model);
-        let aero = Aero::from_model(model).map_err(SimError)?;
+        let aero = Aero::from_model(model).map_err(Error::Sim)?;
         Ok(Simulator {
             frames: kin.frames(),
             aero_data: aero.data(),
@@ -435,15 +465,15 @@ where
         opts: &SimOptions,
         gait: &T,
         mut sink: impl FnMut(&Sample<NJ, NV>),
-    ) -> Result<(), SimError> {
+    ) -> Result<(), Error> {
         if !(opts.rate_hz.is_finite() && opts.rate_hz > 0.0) {
-            return Err(SimError(format!(
+            return Err(Error::Sim(format!(
                 "rate must be positive, got {}",
                 opts.rate_hz
             )));
         }
         if !(opts.seconds.is_finite() && opts.seconds >= 0.0) {
-            return Err(SimError(format!(
+            return Err(Error::Sim(format!(
                 "duration must be non-negative, got {}",
                 opts.seconds
             )));
@@ -466,7 +496,7 @@ where
         };
         let rig = opts.rig;
         let diverged =
-            |k: usize| SimError(format!("diverged or singular mass matrix at sample {k}"));
+            |k: usize| Error::Sim(format!("diverged or singular mass matrix at sample {k}"));
         for k in 0..=n {
             let t = k as f64 * h;
             let mut ext = SVector::<f64, NV>::zeros();

@@ -1,7 +1,7 @@
 //! Synthetic experiments: one simulated condition → one log (observer/doc/DESIGN.md §6), and the whole grid →
 //! a directory of logs plus `manifest.json`.
 
-use super::{Condition, RigKind, SimError, SimOptions, Simulator, SineGait};
+use super::{Condition, Error, RigKind, SimOptions, Simulator, SineGait};
 use crate::sensors::{JointEncoders, SensorConfig, rng};
 use generated::{Dynamics, FloatingConfig};
 use model::Model;
@@ -12,14 +12,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-/// Boxed error of the grid functions.
-pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
-
 /// The embedded Aerobat model (the file the compiled dynamics were generated from).
 pub use observer::AEROBAT_JSON;
 
 /// Parses the embedded Aerobat model ([`observer::aerobat_model`]).
-pub fn aerobat_model() -> Result<Model, BoxError> {
+pub fn aerobat_model() -> Result<Model, Error> {
     Ok(observer::aerobat_model()?)
 }
 
@@ -246,12 +243,12 @@ pub fn simulate_log<D, const NJ: usize, const NV: usize>(
     opts: &SimOptions,
     sensors: &SensorConfig,
     stream: u64,
-) -> Result<Log, BoxError>
+) -> Result<Log, Error>
 where
     D: Dynamics<NV, Config = FloatingConfig<NJ>>,
 {
     let mut sim = Simulator::<D, NJ, NV>::new(model)?;
-    let gait = SineGait::from_model(model, cond.freq_hz).map_err(SimError)?;
+    let gait = SineGait::from_model(model, cond.freq_hz).map_err(Error::Sim)?;
     let cols = log_columns(model, opts.rig);
     let mut log = Log::new(cols);
     let mut rng = rng(sensors.seed, stream);
@@ -325,7 +322,7 @@ pub struct GenerateOptions {
 
 impl GenerateOptions {
     /// The defaults of a model: its `rig` grid, duration and rate, and its `sensors` seed.
-    pub fn from_model(model: &Model, out_dir: PathBuf) -> Result<Self, BoxError> {
+    pub fn from_model(model: &Model, out_dir: PathBuf) -> Result<Self, Error> {
         let rig = RigConfig::from_model(model)?;
         let sensors = SensorConfig::from_model(model)?;
         Ok(GenerateOptions {
@@ -392,7 +389,7 @@ impl Manifest {
     /// every file a plain name inside the manifest's directory (no `..`, no absolute path, no
     /// separator), so that a manifest can neither read outside its directory nor list one log
     /// twice (which would leak it between a training and a test split).
-    pub fn read(path: &Path) -> Result<Manifest, BoxError> {
+    pub fn read(path: &Path) -> Result<Manifest, Error> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
         let m: Manifest = serde_json::from_str(&text).map_err(|e| {
@@ -453,7 +450,7 @@ pub fn generate_grid_with<D, const NJ: usize, const NV: usize>(
     model: &Model,
     opts: &GenerateOptions,
     progress: &dyn Progress,
-) -> Result<Manifest, BoxError>
+) -> Result<Manifest, Error>
 where
     D: Dynamics<NV, Config = FloatingConfig<NJ>>,
 {
@@ -481,7 +478,7 @@ where
     let entries: Vec<ManifestEntry> = conds
         .par_iter()
         .enumerate()
-        .map(|(id, c)| -> Result<ManifestEntry, BoxError> {
+        .map(|(id, c)| -> Result<ManifestEntry, Error> {
             let log = simulate_log::<D, NJ, NV>(model, c, &sim_opts, &sensors, id as u64)
                 .map_err(|e| format!("condition {id} ({c:?}): {e}"))?;
             let file = format!("cond_{id:03}.csv");
@@ -521,7 +518,7 @@ where
 /// Removes the `cond_NNN.csv` files with NNN ≥ `keep` that an earlier, larger grid left in
 /// `dir`, so that the directory holds exactly the logs of its new manifest. Only names of
 /// that exact form are touched.
-fn remove_stale_logs(dir: &Path, keep: usize) -> Result<(), BoxError> {
+fn remove_stale_logs(dir: &Path, keep: usize) -> Result<(), Error> {
     let entries = std::fs::read_dir(dir)
         .map_err(|e| format!("{}: cannot list directory: {e}", dir.display()))?;
     for e in entries.flatten() {
@@ -550,6 +547,6 @@ pub fn generate_grid(
     model: &Model,
     opts: &GenerateOptions,
     progress: &dyn Progress,
-) -> Result<Manifest, BoxError> {
+) -> Result<Manifest, Error> {
     generate_grid_with::<generated::aerobat::Model, 8, 14>(model, opts, progress)
 }
