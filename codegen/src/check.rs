@@ -259,6 +259,11 @@ pub fn check(model: &str, t: &Traced, states: usize, seed: u64) -> Result<Residu
         let v: Vec<f64> = vel_index.iter().map(|&k| x[k]).collect();
         let max_abs = |a: &[Vec<f64>]| a.iter().flatten().fold(0.0f64, |acc, x| acc.max(x.abs()));
         let tiny = 1e-300;
+        // Absolute floors from the model's magnitudes at this state, so that an identity whose
+        // terms all vanish (a constant M, a zero entry) is judged against rounding at the
+        // scale of the model, not against zero: Ṁ and C scale as |M| |v|, Cv and Cᵀv as
+        // |M| |v|², G as itself.
+        let floors = Floors::new(&m, &v, &g);
         // Symmetry.
         let mscale = max_abs(&m).max(tiny);
         for i in 0..nv {
@@ -278,7 +283,7 @@ pub fn check(model: &str, t: &Traced, states: usize, seed: u64) -> Result<Residu
             return Err(fail("M positive definite", (k, k), ratio, ratio, s));
         }
         // Ṁ = C + Cᵀ.
-        let scale = max_abs(&md).max(max_abs(&c)).max(tiny);
+        let scale = max_abs(&md).max(max_abs(&c)).max(floors.mat);
         for i in 0..nv {
             for j in 0..nv {
                 let d = (md[i][j] - c[i][j] - c[j][i]).abs();
@@ -290,20 +295,23 @@ pub fn check(model: &str, t: &Traced, states: usize, seed: u64) -> Result<Residu
             }
         }
         // Vectors against their matrix forms.
-        let vec_check =
-            |name: &str, got: &[Id], expect: &dyn Fn(usize) -> (f64, f64), slot: &mut f64| {
-                let parts: Vec<(f64, f64)> = (0..nv).map(expect).collect();
-                let scale = parts.iter().fold(tiny, |a, p| a.max(p.1));
-                for (i, &id) in got.iter().enumerate() {
-                    let d = (ev(id) - parts[i].0).abs();
-                    let rel = d / scale;
-                    *slot = slot.max(rel);
-                    if !(rel <= TOLERANCE) {
-                        return Err(fail(name, (i, 0), rel, d, s));
-                    }
+        let vec_check = |name: &str,
+                         got: &[Id],
+                         expect: &dyn Fn(usize) -> (f64, f64),
+                         floor: f64,
+                         slot: &mut f64| {
+            let parts: Vec<(f64, f64)> = (0..nv).map(expect).collect();
+            let scale = parts.iter().fold(floor.max(tiny), |a, p| a.max(p.1));
+            for (i, &id) in got.iter().enumerate() {
+                let d = (ev(id) - parts[i].0).abs();
+                let rel = d / scale;
+                *slot = slot.max(rel);
+                if !(rel <= TOLERANCE) {
+                    return Err(fail(name, (i, 0), rel, d, s));
                 }
-                Ok(())
-            };
+            }
+            Ok(())
+        };
         let mv = |i: usize| {
             let x: f64 = (0..nv).map(|j| m[i][j] * v[j]).sum();
             let sc: f64 = (0..nv).map(|j| (m[i][j] * v[j]).abs()).sum();
@@ -319,16 +327,163 @@ pub fn check(model: &str, t: &Traced, states: usize, seed: u64) -> Result<Residu
             let sc: f64 = (0..nv).map(|j| (c[i][j] * v[j]).abs()).sum::<f64>() + g[i].abs();
             (x, sc)
         };
-        vec_check("momentum = M v", &t.momentum, &mv, &mut res.momentum)?;
+        vec_check(
+            "momentum = M v",
+            &t.momentum,
+            &mv,
+            floors.momentum,
+            &mut res.momentum,
+        )?;
         vec_check(
             "observer_vector = Cᵀ v − G",
             &t.observer_vector,
             &ctv,
+            floors.force,
             &mut res.observer_vector,
         )?;
-        vec_check("bias = C v + G", &t.bias, &cv, &mut res.bias)?;
+        vec_check("bias = C v + G", &t.bias, &cv, floors.force, &mut res.bias)?;
     }
     Ok(res)
+}
+
+/// Absolute floors of the relative residuals at one state (see [`check`]).
+#[derive(Clone, Copy, Debug)]
+struct Floors {
+    /// Ṁ and C: max|M| · max|v|.
+    mat: f64,
+    /// M v: max|M| · max|v|.
+    momentum: f64,
+    /// C v + G and Cᵀ v − G: max|M| · max|v|² + max|G|.
+    force: f64,
+    /// G alone: max|G|, or max|M| when G vanishes (zero gravity).
+    gravity: f64,
+}
+
+impl Floors {
+    fn new(m: &[Vec<f64>], v: &[f64], g: &[f64]) -> Floors {
+        let mm = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+        let vm = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let gm = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        Floors {
+            mat: (mm * vm).max(1e-300),
+            momentum: (mm * vm).max(1e-300),
+            force: (mm * vm * vm + gm).max(1e-300),
+            gravity: gm.max(mm).max(1e-300),
+        }
+    }
+}
+
+/// Number of random states at which the emitted trace is compared with the §4 trace.
+pub const CROSS_CHECK_STATES: usize = 8;
+
+/// Tolerance of that comparison (relative to each output's scale, with the floors above).
+pub const CROSS_CHECK_TOLERANCE: f64 = 1e-12;
+
+/// How the emitted trace was cross-checked against the independent §4 trace.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct CrossCheck {
+    /// `"section4_trace"`, or `"skipped"` for a model above the size limit.
+    pub against: String,
+    /// Random states compared.
+    pub states: usize,
+    /// Worst relative difference over every output (M, C, G, M v, Cᵀv − G, C v + G).
+    pub max_relative: f64,
+    /// Why the comparison was skipped, if it was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
+impl CrossCheck {
+    /// The record of a skipped comparison.
+    pub fn skipped(bodies: usize, limit: usize) -> CrossCheck {
+        CrossCheck {
+            against: "skipped".into(),
+            states: 0,
+            max_relative: 0.0,
+            note: Some(format!(
+                "{bodies} bodies exceed the §4 cross-check's limit of {limit} (its cost grows as N³); the identity checks still ran"
+            )),
+        }
+    }
+}
+
+/// Compares two traces of one model (same variables) at `states` random states: every output
+/// must agree to [`CROSS_CHECK_TOLERANCE`] relative to the largest entry of that output (or
+/// the model-scaled floor of [`check`]).
+pub fn agree(
+    model: &str,
+    emitted: &Traced,
+    reference: &Traced,
+    states: usize,
+    seed: u64,
+) -> Result<CrossCheck, CheckError> {
+    let mut rng = Rng::new(seed ^ 0x5EC4);
+    let mut worst = 0.0f64;
+    for s in 0..states {
+        let x = random_state(emitted, &mut rng);
+        let a = evaluate(emitted, &x);
+        let b = evaluate(reference, &x);
+        let v: Vec<f64> = emitted
+            .vars
+            .iter()
+            .zip(&x)
+            .filter(|(k, _)| matches!(k, VarKind::Vel(_)))
+            .map(|(_, &val)| val)
+            .collect();
+        let floors = Floors::new(&b.mass, &v, &b.gravity);
+        let groups: [(&str, Vec<f64>, Vec<f64>, f64); 6] = [
+            ("M", flat(&a.mass), flat(&b.mass), 1e-300),
+            ("C", flat(&a.coriolis), flat(&b.coriolis), floors.mat),
+            ("G", a.gravity.clone(), b.gravity.clone(), floors.gravity),
+            (
+                "M v",
+                a.momentum.clone(),
+                b.momentum.clone(),
+                floors.momentum,
+            ),
+            (
+                "Cᵀv − G",
+                a.observer_vector.clone(),
+                b.observer_vector.clone(),
+                floors.force,
+            ),
+            ("C v + G", a.bias.clone(), b.bias.clone(), floors.force),
+        ];
+        let nv = emitted.nv;
+        for (name, x, y, floor) in &groups {
+            let scale = y.iter().fold(*floor, |acc, e| acc.max(e.abs()));
+            for (k, (p, q)) in x.iter().zip(y).enumerate() {
+                let d = (p - q).abs();
+                let rel = d / scale;
+                worst = worst.max(rel);
+                if !(rel <= CROSS_CHECK_TOLERANCE) {
+                    let entry = if x.len() == nv * nv {
+                        (k / nv, k % nv)
+                    } else {
+                        (k, 0)
+                    };
+                    return Err(CheckError {
+                        model: model.to_string(),
+                        identity: format!("{name}: recursive trace = §4 trace"),
+                        entry,
+                        relative: rel,
+                        absolute: d,
+                        state: s,
+                    });
+                }
+            }
+        }
+    }
+    Ok(CrossCheck {
+        against: "section4_trace".into(),
+        states,
+        max_relative: worst,
+        note: None,
+    })
+}
+
+fn flat(m: &[Vec<f64>]) -> Vec<f64> {
+    m.iter().flatten().copied().collect()
 }
 
 /// Cholesky factorization; returns (positive definite, min pivot / max diagonal, failing index).

@@ -1,25 +1,33 @@
 //! Build-time generator: a rigid-body model file in, checked and optimized Rust dynamics out.
 //!
 //! Pipeline (one module per stage): [`model`] parse and validate → [`tree`] kinematic tree →
-//! [`expr`] expression DAG ← [`trace`] symbolic trace of DESIGN §4 → [`check`] identities at
-//! random states → [`optimize`] algebraic factoring (verified) and dead-code removal →
-//! [`emit`] Rust source.
+//! [`expr`] expression DAG ← [`recursive`] the recursive algorithms traced on symbolic scalars
+//! (one module each: [`spatial`] helpers, [`kinematics`], [`crba`], [`rnea`], [`coriolis`],
+//! [`momentum`]) → [`check`] identities at random states, and agreement with the independent
+//! [`trace`] of DESIGN §4's per-body sums → [`optimize`] algebraic factoring (verified) and
+//! dead-code removal → [`emit`] Rust source.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 // `!(x <= tol)` is deliberate: it also rejects NaN. Index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod check;
+pub mod coriolis;
+pub mod crba;
 pub mod emit;
 pub mod expr;
+pub mod kinematics;
 pub mod model;
+pub mod momentum;
 pub mod optimize;
+pub mod recursive;
+pub mod rnea;
+pub mod spatial;
 pub mod trace;
 pub mod tree;
 
 use serde::Serialize;
 use std::fmt;
-use std::time::Instant;
 
 /// Version of the generator, written into every generated file.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -75,16 +83,10 @@ pub struct Report {
     pub ops_observer: usize,
     /// adds + muls + negs of the fused `momentum_observer_vector`.
     pub ops_observer_fused: usize,
-    /// Wall time of the whole generation (ms).
-    pub generation_ms: f64,
-    /// Wall time of tracing (ms).
-    pub trace_ms: f64,
-    /// Wall time of the identity checks (ms).
-    pub check_ms: f64,
-    /// Wall time of scheduling, emission, parsing and formatting (ms).
-    pub emit_ms: f64,
     /// Worst residuals of the identity checks.
     pub check: check::Residuals,
+    /// Agreement of the emitted (recursive) trace with the independent §4 trace.
+    pub cross_check: check::CrossCheck,
     /// Warnings from model validation.
     pub warnings: Vec<String>,
 }
@@ -165,17 +167,42 @@ const OUTPUTS: [&[bool]; 8] = [
     &[false, false],
 ];
 
+/// Largest model the generator accepts (bodies, root included). Emitted code is straight-line,
+/// and M and C have O(N²) entries each: at this size generation takes about TODO s and
+/// the code compiles in about TODO s on a 2-core machine. Larger trees are refused at once.
+pub const MAX_BODIES: usize = 128;
+
+/// Largest model cross-checked against the §4 trace at build time (its cost grows as N³);
+/// larger models are checked by the identities alone, and the report says so.
+pub const CROSS_CHECK_MAX_BODIES: usize = 24;
+
 /// Traces, checks and emits one validated model.
 pub fn generate(model: &model::Model) -> Result<Generated, Error> {
-    let t0 = Instant::now();
-    let mut traced = trace::trace(model);
+    if model.bodies.len() > MAX_BODIES {
+        return Err(Error::Emit(format!(
+            "model '{}': {} bodies exceed the generator's limit of {MAX_BODIES} bodies \
+             (straight-line code for M and C grows as N²; see codegen::MAX_BODIES)",
+            model.name,
+            model.bodies.len()
+        )));
+    }
+    let mut traced = recursive::trace(model);
     let dag_nodes = traced.arena.len();
-    let trace_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let t1 = Instant::now();
     let residuals = check::check(&model.name, &traced, check::DEFAULT_STATES, CHECK_SEED)
         .map_err(Error::Check)?;
-    let check_ms = t1.elapsed().as_secs_f64() * 1e3;
-    let t2 = Instant::now();
+    let cross_check = if model.bodies.len() <= CROSS_CHECK_MAX_BODIES {
+        let reference = trace::trace(model);
+        check::agree(
+            &model.name,
+            &traced,
+            &reference,
+            check::CROSS_CHECK_STATES,
+            CHECK_SEED,
+        )
+        .map_err(Error::Check)?
+    } else {
+        check::CrossCheck::skipped(model.bodies.len(), CROSS_CHECK_MAX_BODIES)
+    };
     let flat = |m: &Vec<Vec<expr::Id>>| -> Vec<expr::Id> { m.iter().flatten().copied().collect() };
     let mcg: Vec<expr::Id> = flat(&traced.mass)
         .into_iter()
@@ -215,7 +242,6 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         })
         .collect();
     let source = emit::emit_module(model, &traced, &specs, VERSION).map_err(Error::Emit)?;
-    let emit_ms = t2.elapsed().as_secs_f64() * 1e3;
     let functions: Vec<FunctionReport> = specs
         .iter()
         .map(|s| FunctionReport {
@@ -243,11 +269,8 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             ops_mcg_fused,
             ops_observer,
             ops_observer_fused,
-            generation_ms: t0.elapsed().as_secs_f64() * 1e3,
-            trace_ms,
-            check_ms,
-            emit_ms,
             check: residuals,
+            cross_check,
             warnings: model.warnings.clone(),
         },
     })

@@ -1,8 +1,8 @@
 //! `aerobat codegen --model FILE --out DIR`: run the generator on any model file.
 //!
 //! Writes `DIR/<name>.rs` (the generated module source, for `include!` inside a `mod`) and
-//! `DIR/<name>.report.json` (operation counts per function, generation time, check
-//! residuals; the schema is `codegen::Report`). A rejected model, or one whose identities
+//! `DIR/<name>.report.json` (operation counts per function, check residuals and the
+//! cross-check; no wall-clock times, so the file is reproducible; the schema is `codegen::Report`). A rejected model, or one whose identities
 //! fail the checker, writes nothing into DIR and exits non-zero. Files are written atomically
 //! (temporary file, then rename).
 
@@ -32,7 +32,9 @@ fn write_atomic(path: &Path, content: &str) -> Result<(), String> {
 /// Runs `aerobat codegen`.
 pub fn run(args: Args) -> CliResult {
     // Generate (and check) fully before touching the output directory.
+    let t0 = std::time::Instant::now();
     let g = codegen::generate_file(&args.model)?;
+    let generation_ms = t0.elapsed().as_secs_f64() * 1e3;
     for w in &g.report.warnings {
         eprintln!("warning: {w}");
     }
@@ -53,7 +55,7 @@ pub fn run(args: Args) -> CliResult {
         r.ops_mcg_fused,
         r.ops_observer,
         r.ops_observer_fused,
-        r.generation_ms,
+        generation_ms,
         r.check.mdot_c_ct
     );
     for f in &r.functions {

@@ -1,0 +1,163 @@
+//! Recursive Coriolis matrix with Ṁ = C + Cᵀ, traced on symbolic scalars.
+//!
+//! The structure follows Echeandia and Wensing's algorithm (the one behind Pinocchio's
+//! `computeCoriolisMatrix`): `C = Σ_b J_bᵀ (I_b J̇_b + B_b J_b)` with a per-body matrix B_b
+//! such that `B_b + B_bᵀ = İ_b`, summed over subtrees. B is chosen here so that C is exactly
+//! DESIGN §4's `C = Σ m J_cᵀ J̇_c + Wᵀ(I Ẇ − S(I ω) W)` (J_c: CoM velocity, world frame; W:
+//! angular velocity, body frame), which the §4 trace ([`crate::trace`]) and the numeric
+//! reference also use.
+//!
+//! # Derivation of B
+//!
+//! Spatial column S_j = (ω_j, v_j) about a fixed origin O; the CoM c of body b moves with
+//! u_j = v_j + ω_j × c per unit velocity, and `ċ`, `p = m ċ`, `ω`, `h_c = I_c ω` are the body's
+//! CoM velocity, linear momentum, angular velocity and angular momentum about its CoM (all in
+//! one frame). Differentiating u_j, `u̇_j = v̇_j + ω̇_j × c + ω_j × ċ`, and rewriting the
+//! rotational term in a frame with fixed axes (`R Ẇ = d(RW)/dt − ω × RW`, `R S(Iω) Rᵀ =
+//! S(R I Rᵀ Rω)`), the body's §4 contribution is
+//!
+//! ```text
+//! C_ij = S_iᵀ I Ṡ_j  +  ω_i · (−I_c (ω × ω_j) + ω_j × h_c)  +  u_i · (ω_j × p)
+//! ```
+//!
+//! where the first term is the spatial `S_iᵀ I Ṡ_j` (I the spatial inertia about O). With
+//! u_i = v_i + ω_i × c the last two terms are `S_iᵀ B S_j` for
+//!
+//! ```text
+//! B S_j = ( Q ω_j ,  ω_j × p ),    Q = −I_c S(ω) − S(h_c) − p cᵀ + (c · p) 1
+//! ```
+//!
+//! (`c × (ω_j × p) = ((c·p) 1 − p cᵀ) ω_j`). B acts on the angular part of a column only, and
+//! `B + Bᵀ = İ` holds because the two C's differ by a skew form: `ω_iᵀ X ω_j` with X skew.
+//!
+//! # Recursion
+//!
+//! The subtree sums `Ic_b = Σ I`, `Qc_b = Σ Q` and `Pc_b = Σ p` are accumulated from the
+//! leaves. For columns i ⪯ j (i an ancestor of j, or j itself) only the subtree of b(j) sees
+//! both, so with `F_j = Ic_b(j) Ṡ_j + (Qc_b(j) ω_j, ω_j × Pc_b(j))`:
+//!
+//! ```text
+//! C_ij = S_iᵀ F_j,        C_ji = Ṡ_iᵀ (Ic_b(j) S_j) + ω_i · (Qcᵀ_b(j) a_j + Pc_b(j) × b_j)
+//! ```
+//!
+//! for S_j = (a_j, b_j). Per column this is a fixed number of spatial products, and per pair
+//! one pairing: O(N · depth) ≤ O(N²) in all. The frame is the root frame of
+//! [`crate::kinematics`] with primed velocities; [`crate::recursive`] turns the result into
+//! the C of the true velocities.
+
+use crate::crba::BodyInertia;
+use crate::expr::{Arena, Id, ZERO};
+use crate::kinematics::{BodyFrames, Kinematics};
+use crate::model::Model;
+use crate::spatial::{self as sp, Inertia, M3, Sv, V3};
+
+/// Per-body Q and linear momentum p (root frame).
+pub fn body_terms(
+    model: &Model,
+    a: &mut Arena,
+    k: &Kinematics,
+    bf: &BodyFrames,
+    bi: &[BodyInertia],
+) -> Vec<(M3, V3)> {
+    (0..model.bodies.len())
+        .map(|f| {
+            let w = k.vel[f].top;
+            let c = bf.com[f];
+            let wxc = sp::cross(a, w, c);
+            let cdot = sp::add3(a, k.vel[f].bottom, wxc);
+            let p = sp::scale3(a, bf.mass[f], cdot);
+            let ic = &bi[f].ic;
+            let hc = sp::mv(a, ic, w);
+            let cp = sp::dot3(a, c, p);
+            let mut q = [[ZERO; 3]; 3];
+            for r in 0..3 {
+                for col in 0..3 {
+                    // −(I_c S(ω))_{r,col}: S(ω) column col is e_col-th column of the skew matrix.
+                    let (x, y) = ((col + 1) % 3, (col + 2) % 3);
+                    // S(ω) e_col = ω × e_col = w_y' e_x' − ... : column col has +ω[y] at row x
+                    // and −ω[x] at row y.
+                    let t1 = a.mul(ic[r][x], w[y]);
+                    let t2 = a.mul(ic[r][y], w[x]);
+                    let ics = a.sub(t1, t2);
+                    let mut e = a.neg(ics);
+                    // −S(h_c)_{r,col}.
+                    let shc = skew_entry(a, hc, r, col);
+                    e = a.sub(e, shc);
+                    // −p cᵀ + (c·p) 1.
+                    let pc = a.mul(p[r], c[col]);
+                    e = a.sub(e, pc);
+                    if r == col {
+                        e = a.add(e, cp);
+                    }
+                    q[r][col] = e;
+                }
+            }
+            (q, p)
+        })
+        .collect()
+}
+
+/// S(x)_{r,c}.
+fn skew_entry(a: &mut Arena, x: V3, r: usize, c: usize) -> Id {
+    match (r, c) {
+        (0, 1) => a.neg(x[2]),
+        (0, 2) => x[1],
+        (1, 0) => x[2],
+        (1, 2) => a.neg(x[0]),
+        (2, 0) => a.neg(x[1]),
+        (2, 1) => x[0],
+        _ => ZERO,
+    }
+}
+
+/// C'_§4 in the primed velocities (before the frame correction of [`crate::recursive`]).
+pub fn coriolis_matrix(
+    model: &Model,
+    a: &mut Arena,
+    k: &Kinematics,
+    ic: &[Inertia],
+    g: &[Sv],
+    terms: &[(M3, V3)],
+) -> Vec<Vec<Id>> {
+    let nb = model.bodies.len();
+    let nv = k.col.len();
+    let mut qc: Vec<M3> = terms.iter().map(|t| t.0).collect();
+    let mut pc: Vec<V3> = terms.iter().map(|t| t.1).collect();
+    for f in (0..nb).rev() {
+        for &ch in &k.children[f] {
+            for r in 0..3 {
+                for c in 0..3 {
+                    qc[f][r][c] = a.add(qc[f][r][c], qc[ch][r][c]);
+                }
+            }
+            pc[f] = sp::add3(a, pc[f], pc[ch]);
+        }
+    }
+    let mut cm = vec![vec![ZERO; nv]; nv];
+    for j in 0..nv {
+        let b = k.col_body[j];
+        let s = k.col[j];
+        // F_j = Ic Ṡ_j + (Qc ω_j, ω_j × Pc).
+        let isd = sp::inertia_mul(a, &ic[b], k.col_dot[j]);
+        let qw = sp::mv(a, &qc[b], s.top);
+        let wp = sp::cross(a, s.top, pc[b]);
+        let fj = Sv {
+            top: sp::add3(a, isd.top, qw),
+            bottom: sp::add3(a, isd.bottom, wp),
+        };
+        let anc = k.ancestors(j);
+        for &i in anc {
+            cm[i][j] = sp::sdot(a, k.col[i], fj);
+        }
+        // H_j = Qcᵀ a_j + Pc × b_j; C_ji = Ṡ_i · G_j + ω_i · H_j for strict ancestors i.
+        let qta = sp::mtv(a, &qc[b], s.top);
+        let pxb = sp::cross(a, pc[b], s.bottom);
+        let hj = sp::add3(a, qta, pxb);
+        for &i in &anc[..anc.len() - 1] {
+            let x = sp::sdot(a, k.col_dot[i], g[j]);
+            let y = sp::dot3(a, k.col[i].top, hj);
+            cm[j][i] = a.add(x, y);
+        }
+    }
+    cm
+}

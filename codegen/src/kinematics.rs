@@ -1,0 +1,238 @@
+//! Forward kinematics on symbolic scalars: the first pass of every recursive algorithm.
+//!
+//! Frame. Every spatial quantity is expressed in the root body's axes, about the root's origin
+//! at the current instant (a point fixed in space that the root's origin passes through now).
+//! The root's rotation R_B then never enters the recursion: it appears only when the
+//! floating-base rows are rotated back at the end (see [`crate::recursive`]).
+//!
+//! Velocities. The recursion runs on the *primed* velocity `v' = [ω_B, u, θ̇]` with
+//! `u = R_Bᵀ ṗ_B` (the base's linear velocity in its own axes). In this frame every velocity
+//! column is a motion vector attached to a body, so its time derivative is `Ṡ = V × S` with V
+//! the velocity of the body carrying it (before the column's own joint; `S × S = 0`, so either).
+//!
+//! Per joint, sin θ and cos θ are formed once (as one `sin_cos` in the emitted code), the
+//! elementary rotation folds its numeric axis, and a body's constant offset enters as a
+//! numeric vector: zero offsets and axis components vanish in the [`crate::expr::Arena`].
+
+use crate::expr::{Arena, Id};
+use crate::model::Model;
+use crate::spatial::{self as sp, M3, Sv, V3};
+use crate::trace::VarKind;
+
+/// Input variables of the DAG, created in the same order as [`crate::trace::trace`] does (so
+/// that one state vector evaluates both traces).
+#[derive(Clone, Debug)]
+pub struct Symbols {
+    /// The arena holding every expression.
+    pub arena: Arena,
+    /// Meaning of each variable.
+    pub vars: Vec<VarKind>,
+    /// R_B (identity for a fixed base).
+    pub rot: M3,
+    /// Joint angles.
+    pub theta: Vec<Id>,
+    /// Generalized velocity v.
+    pub vel: Vec<Id>,
+    /// The primed velocity v' = [ω_B, R_Bᵀ ṗ_B, θ̇] (equal to v for a fixed base).
+    pub vel_primed: Vec<Id>,
+    /// True for a floating base.
+    pub floating: bool,
+}
+
+impl Symbols {
+    /// Creates the variables of a validated model.
+    pub fn new(model: &Model) -> Symbols {
+        let floating = model.base == crate::model::Base::Floating;
+        let (nj, nv) = (model.nj(), model.nv());
+        let mut arena = Arena::new();
+        let mut vars = Vec::new();
+        let mut rot = sp::identity();
+        if floating {
+            for (i, row) in rot.iter_mut().enumerate() {
+                for (j, e) in row.iter_mut().enumerate() {
+                    *e = arena.new_var(&format!("r{i}{j}"));
+                    vars.push(VarKind::Rot(i, j));
+                }
+            }
+            for i in 0..3 {
+                arena.new_var(&format!("p{i}"));
+                vars.push(VarKind::Pos(i));
+            }
+        }
+        let theta: Vec<Id> = (0..nj)
+            .map(|c| {
+                vars.push(VarKind::Theta(c));
+                arena.new_var(&model.coordinates[c])
+            })
+            .collect();
+        let vel: Vec<Id> = (0..nv)
+            .map(|i| {
+                vars.push(VarKind::Vel(i));
+                arena.new_var(&format!("v{i}"))
+            })
+            .collect();
+        let mut vel_primed = vel.clone();
+        if floating {
+            let u = sp::mtv(&mut arena, &rot, [vel[3], vel[4], vel[5]]);
+            vel_primed[3..6].copy_from_slice(&u);
+        }
+        Symbols {
+            arena,
+            vars,
+            rot,
+            theta,
+            vel,
+            vel_primed,
+            floating,
+        }
+    }
+
+    /// Number of floating-base velocity columns (6 or 0).
+    pub fn base_columns(&self) -> usize {
+        if self.floating { 6 } else { 0 }
+    }
+}
+
+/// Result of the kinematics pass (root frame, primed velocities).
+#[derive(Clone, Debug)]
+pub struct Kinematics {
+    /// Rotation of each body frame into the root frame.
+    pub rot: Vec<M3>,
+    /// Origin of each body frame.
+    pub origin: Vec<V3>,
+    /// Spatial velocity of each body.
+    pub vel: Vec<Sv>,
+    /// Motion-subspace column of each velocity coordinate (length nv).
+    pub col: Vec<Sv>,
+    /// Its time derivative V × S.
+    pub col_dot: Vec<Sv>,
+    /// Body carrying each column (the root for the base columns).
+    pub col_body: Vec<usize>,
+    /// Columns that move each body, root first (a column's ancestors precede it).
+    pub support: Vec<Vec<usize>>,
+    /// Children of each body.
+    pub children: Vec<Vec<usize>>,
+    /// The primed velocity v' (see [`Symbols::vel_primed`]).
+    pub vp: Vec<Id>,
+}
+
+impl Kinematics {
+    /// Columns i ⪯ j: j's ancestors and j itself, root first.
+    pub fn ancestors(&self, j: usize) -> &[usize] {
+        let s = &self.support[self.col_body[j]];
+        let k = s.iter().position(|&c| c == j).unwrap_or(s.len() - 1);
+        &s[..=k]
+    }
+}
+
+/// Runs forward kinematics: rotations, origins, velocities and the columns S, Ṡ.
+pub fn kinematics(model: &Model, sym: &mut Symbols) -> Kinematics {
+    let nb = model.bodies.len();
+    let nv = model.nv();
+    let base = sym.base_columns();
+    let a = &mut sym.arena;
+    let sin: Vec<Id> = sym.theta.iter().map(|&t| a.sin(t)).collect();
+    let cos: Vec<Id> = sym.theta.iter().map(|&t| a.cos(t)).collect();
+    let mut k = Kinematics {
+        rot: Vec::with_capacity(nb),
+        origin: Vec::with_capacity(nb),
+        vel: Vec::with_capacity(nb),
+        col: vec![Sv::ZERO; nv],
+        col_dot: vec![Sv::ZERO; nv],
+        col_body: vec![0; nv],
+        support: Vec::with_capacity(nb),
+        children: vec![Vec::new(); nb],
+        vp: sym.vel_primed.clone(),
+    };
+    let vp = &sym.vel_primed;
+    for (f, body) in model.bodies.iter().enumerate() {
+        let Some(p) = body.parent else {
+            // Root: identity frame; the floating base's six columns are (e_i, 0) and (0, e_i).
+            k.rot.push(sp::identity());
+            k.origin.push(sp::Z3);
+            let mut v = Sv::ZERO;
+            let mut support = Vec::new();
+            if base == 6 {
+                v = Sv {
+                    top: [vp[0], vp[1], vp[2]],
+                    bottom: [vp[3], vp[4], vp[5]],
+                };
+                for i in 0..6 {
+                    let s = if i < 3 {
+                        Sv {
+                            top: sp::unit(i),
+                            bottom: sp::Z3,
+                        }
+                    } else {
+                        Sv {
+                            top: sp::Z3,
+                            bottom: sp::unit(i - 3),
+                        }
+                    };
+                    k.col[i] = s;
+                    k.col_dot[i] = sp::cross_motion(a, v, s);
+                    support.push(i);
+                }
+            }
+            k.vel.push(v);
+            k.support.push(support);
+            continue;
+        };
+        k.children[p].push(f);
+        let off = sp::const3(a, body.origin);
+        let off_b = sp::mv(a, &k.rot[p], off);
+        let o = sp::add3(a, k.origin[p], off_b);
+        let mut r = k.rot[p];
+        let mut v = k.vel[p];
+        let mut support = k.support[p].clone();
+        for jt in &body.joints {
+            let c = base + jt.coordinate;
+            let ax = sp::const3(a, jt.axis);
+            let axis = sp::mv(a, &r, ax);
+            let s = Sv {
+                top: axis,
+                bottom: sp::cross(a, o, axis),
+            };
+            k.col[c] = s;
+            k.col_dot[c] = sp::cross_motion(a, v, s);
+            k.col_body[c] = f;
+            let sv = sp::sscale(a, vp[c], s);
+            v = sp::sadd(a, v, sv);
+            let e = sp::rot(a, jt.axis, sin[jt.coordinate], cos[jt.coordinate]);
+            r = sp::mm(a, &r, &e);
+            support.push(c);
+        }
+        k.rot.push(r);
+        k.origin.push(o);
+        k.vel.push(v);
+        k.support.push(support);
+    }
+    k
+}
+
+/// Body-wise quantities shared by the dynamics passes.
+#[derive(Clone, Debug)]
+pub struct BodyFrames {
+    /// Centre of mass of each body (root frame).
+    pub com: Vec<V3>,
+    /// Mass of each body (a constant node).
+    pub mass: Vec<Id>,
+}
+
+/// Centres of mass and masses.
+pub fn body_frames(model: &Model, a: &mut Arena, k: &Kinematics) -> BodyFrames {
+    let mut com = Vec::with_capacity(model.bodies.len());
+    let mut mass = Vec::with_capacity(model.bodies.len());
+    for (f, body) in model.bodies.iter().enumerate() {
+        let c = sp::const3(a, body.com);
+        let cb = sp::mv(a, &k.rot[f], c);
+        com.push(sp::add3(a, k.origin[f], cb));
+        mass.push(a.constant(body.mass));
+    }
+    BodyFrames { com, mass }
+}
+
+/// Bodies in an order where every child precedes its parent (for backward passes).
+pub fn leaves_first(model: &Model) -> impl Iterator<Item = usize> {
+    (0..model.bodies.len()).rev()
+}
