@@ -126,7 +126,12 @@ impl Kinematics {
 }
 
 /// Runs forward kinematics: rotations, origins, velocities and the columns S, Ṡ.
-pub fn kinematics(model: &Model, sym: &mut Symbols) -> Kinematics {
+///
+/// With `with_u` false the base's linear velocity u is taken as zero. M, C, G and C v + G do
+/// not depend on ṗ_B (DESIGN §4's J_c and W depend on (R_B, θ) only, J̇_c, Ẇ and ω_F on
+/// (ω_B, θ̇) only, and a uniform translation changes no force), so their passes run without
+/// it; only the momentum and Cᵀv need it.
+pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics {
     let nb = model.bodies.len();
     let nv = model.nv();
     let base = sym.base_columns();
@@ -144,7 +149,12 @@ pub fn kinematics(model: &Model, sym: &mut Symbols) -> Kinematics {
         children: vec![Vec::new(); nb],
         vp: sym.vel_primed.clone(),
     };
-    let vp = &sym.vel_primed;
+    if !with_u && base == 6 {
+        for x in &mut k.vp[3..6] {
+            *x = crate::expr::ZERO;
+        }
+    }
+    let vp = &k.vp.clone();
     for (f, body) in model.bodies.iter().enumerate() {
         let Some(p) = body.parent else {
             // Root: identity frame; the floating base's six columns are (e_i, 0) and (0, e_i).

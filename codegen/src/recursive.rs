@@ -21,7 +21,10 @@ use crate::{coriolis, crba, momentum, rnea};
 /// Traces M, C, G and the three vectors of a validated model with the recursive algorithms.
 pub fn trace(model: &Model) -> Traced {
     let mut sym = Symbols::new(model);
-    let kin = kinematics::kinematics(model, &mut sym);
+    // Without u for M, C, G and C v + G; with it for the momentum and Cᵀv (see
+    // `kinematics::kinematics`).
+    let kin = kinematics::kinematics(model, &mut sym, false);
+    let kin_u = kinematics::kinematics(model, &mut sym, true);
     let floating = sym.floating;
     let (nj, nv) = (model.nj(), model.nv());
     let rot = sym.rot;
@@ -41,36 +44,22 @@ pub fn trace(model: &Model) -> Traced {
         sp::unit(2)
     };
     let gp = rnea::gravity(model, a, &kin, &bf, gamma, model.gravity);
+    let h_u = rnea::body_momenta(a, &kin_u, &own);
+    let hc = momentum::composite(model, a, &kin_u, &h_u);
+    let pp = momentum::momentum(a, &kin_u, &hc);
+    let xp = momentum::coriolis_transpose_v(a, &kin_u, &hc, &pp, floating);
+    // C v by RNEA with u = 0 and no gravity (G is added with its exact ṗ rows).
     let h = rnea::body_momenta(a, &kin, &own);
-    let hc = momentum::composite(model, a, &kin, &h);
-    let pp = momentum::momentum(a, &kin, &hc);
-    let xp = momentum::coriolis_transpose_v(a, &kin, &hc, &pp, floating);
-    let gk = a.constant(model.gravity);
-    let gg = sp::scale3(a, gk, gamma);
-    let mut a0 = Sv {
-        top: sp::Z3,
-        bottom: gg,
-    };
-    if floating {
-        let w = [kin.vp[0], kin.vp[1], kin.vp[2]];
-        let u = [kin.vp[3], kin.vp[4], kin.vp[5]];
-        let wxu = sp::cross(a, w, u);
-        a0.bottom = sp::sub3(a, gg, wxu);
-    }
-    let yp = rnea::bias(model, a, &kin, &own, &h, a0);
+    let cv = rnea::bias(model, a, &kin, &own, &h, Sv::ZERO);
 
     let total_mass = model.total_mass();
     let (mass, coriolis, gravity, momentum, observer_vector, bias);
     if floating {
-        // C' = C'_§4 − M' Ω: the u columns gain −M'_{:,u} S(ω_B).
-        let w = [kin.vp[0], kin.vp[1], kin.vp[2]];
-        for row in cp.iter_mut().zip(&mp) {
-            let (c, m) = row;
-            let mu = [m[3], m[4], m[5]];
-            // (M'_{i,u} S(ω))_k = Σ_l M'_{i,3+l} S(ω)_{lk} = (M'_{i,u} × ω)_k.
-            let t = sp::cross(a, mu, w);
-            for k in 0..3 {
-                c[3 + k] = a.sub(c[3 + k], t[k]);
+        // C = T (C'_§4 − M' Ω) Tᵀ, whose ṗ columns vanish: J_c's ṗ columns are the constant
+        // I₃ and W's are zero, so every §4 term of a ṗ column is zero. Only the ṗ rows rotate.
+        for row in cp.iter_mut() {
+            for x in &mut row[3..6] {
+                *x = ZERO;
             }
         }
         let mut m = rotate_rows(a, &rot, &mp);
@@ -86,18 +75,25 @@ pub fn trace(model: &Model) -> Traced {
                 m[i][j] = m[j][i];
             }
         }
-        let mut c = rotate_rows(a, &rot, &cp);
-        c = rotate_cols(a, &rot, &c);
+        let c = rotate_rows(a, &rot, &cp);
         let mut gv = rotate_vec(a, &rot, &gp);
         gv[3] = ZERO;
         gv[4] = ZERO;
         gv[5] = a.constant(total_mass * model.gravity);
         let pv = rotate_vec(a, &rot, &pp);
-        let mut xv = rotate_vec(a, &rot, &xp);
+        // (C'_§4ᵀ v' + Ω p') vanishes on the u rows: Ṡ_u = (0, ω × e_k) pairs with the total
+        // momentum P to (P × ω)_k, and (Ω p')_u = ω × P.
+        let mut xv = xp.clone();
         for i in 0..nv {
+            if (3..6).contains(&i) {
+                xv[i] = ZERO;
+            }
             xv[i] = a.sub(xv[i], gv[i]);
         }
-        let yv = rotate_vec(a, &rot, &yp);
+        let mut yv = rotate_vec(a, &rot, &cv);
+        for i in 0..nv {
+            yv[i] = a.add(yv[i], gv[i]);
+        }
         mass = m;
         coriolis = c;
         gravity = gv;
@@ -111,12 +107,13 @@ pub fn trace(model: &Model) -> Traced {
             }
         }
         let xv: Vec<Id> = (0..nv).map(|i| a.sub(xp[i], gp[i])).collect();
+        let yv: Vec<Id> = (0..nv).map(|i| a.add(cv[i], gp[i])).collect();
         mass = mp;
         coriolis = cp;
         gravity = gp;
         momentum = pp;
         observer_vector = xv;
-        bias = yp;
+        bias = yv;
     }
     Traced {
         arena: sym.arena,
