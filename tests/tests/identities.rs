@@ -39,6 +39,13 @@ fn abs_form(a: &DVector<f64>, x: &DMatrix<f64>, b: &DVector<f64>) -> f64 {
     aa.dot(&(x.abs() * bb))
 }
 
+/// Absolute floor of C-like scales (Ṁ, C: |M| |v|), so that a model whose C vanishes
+/// identically (a one-joint pendulum) is judged against rounding at the model's scale, not
+/// against a zero.
+fn c_floor(sub: &Subject, c: &Case) -> f64 {
+    sub.mass(&c.state).amax() * c.v.amax()
+}
+
 /// Step for the central difference: displacement δ = h‖v‖∞ = 1e-4.
 fn fd_step(v: &DVector<f64>) -> f64 {
     1e-4 / v.amax().max(1e-3)
@@ -56,22 +63,24 @@ pub fn check_mass_spd(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
 }
 
 /// Ṁ = C + Cᵀ, Ṁ by central difference along the motion on SO(3) × R³ × Rⁿ.
-/// Scale: max(‖Ṁ‖, ‖C‖) (for a lone rigid body Ṁ = 0 while C is skew).
+/// Scale: max(‖Ṁ‖, ‖C‖) (for a lone rigid body Ṁ = 0 while C is skew), at least |M| |v|.
 pub fn check_mdot(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
     let mdot = mass_derivative(sub, &c.state, &c.v, fd_step(&c.v));
     let cc = sub.coriolis(&c.state, &c.v);
-    let e = rel_err_mat(&mdot, &(&cc + cc.transpose()), mdot.amax().max(cc.amax()));
+    let scale = mdot.amax().max(cc.amax()).max(c_floor(sub, c));
+    let e = rel_err_mat(&mdot, &(&cc + cc.transpose()), scale);
     prop_assert!(e <= FD, "Ṁ vs C + Cᵀ: relative {e:e}");
     Ok(())
 }
 
-/// vᵀ(Ṁ − 2C)v = 0. Scale: Σ |v_i| (|Ṁ| + 2|C|)_ij |v_j|.
+/// vᵀ(Ṁ − 2C)v = 0. Scale: Σ |v_i| (|Ṁ| + 2|C|)_ij |v_j|, at least |M| |v|³.
 pub fn check_skew(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
     let mdot = mass_derivative(sub, &c.state, &c.v, fd_step(&c.v));
     let cc = sub.coriolis(&c.state, &c.v);
     let x = &mdot - &cc * 2.0;
     let val = c.v.dot(&(&x * &c.v));
-    let scale = abs_form(&c.v, &(mdot.abs() + cc.abs() * 2.0), &c.v);
+    let scale = abs_form(&c.v, &(mdot.abs() + cc.abs() * 2.0), &c.v)
+        .max(c_floor(sub, c) * c.v.amax() * c.v.amax());
     prop_assert!(
         val.abs() <= FD * scale,
         "vᵀ(Ṁ − 2C)v = {val:e} (scale {scale:e})"
@@ -118,13 +127,15 @@ pub fn check_agree(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
     let g = sub.gravity(&c.state);
     let g_ref = r.gravity(&mut d, &c.state);
     let cv_ref = r.bias(&mut d, &c.state, &c.v) - &g_ref;
-    let scale = (cc.abs() * c.v.abs()).amax();
+    let scale = (cc.abs() * c.v.abs())
+        .amax()
+        .max(c_floor(sub, c) * c.v.amax());
     let e = rel_err_vec(&(&cc * &c.v), &cv_ref, scale);
     prop_assert!(e <= AGREE, "C v vs RNEA: relative {e:e}");
     let e = rel_err_vec(&g, &g_ref, g_ref.amax());
     prop_assert!(e <= AGREE, "G vs RNEA: relative {e:e}");
     let c_ref = r.coriolis_matrix(&mut d, &c.state, &c.v);
-    let e = rel_err_mat(&cc, &c_ref, c_ref.amax());
+    let e = rel_err_mat(&cc, &c_ref, c_ref.amax().max(c_floor(sub, c)));
     prop_assert!(e <= AGREE, "C vs reference §4 C: relative {e:e}");
     Ok(())
 }
