@@ -114,6 +114,9 @@ pub struct Kinematics {
     pub children: Vec<Vec<usize>>,
     /// The primed velocity v' (see [`Symbols::vel_primed`]).
     pub vp: Vec<Id>,
+    /// Angular velocity of each body in its own frame (elementary rotations only, so cheaper
+    /// than rotating the root-frame ω back).
+    pub omega_local: Vec<V3>,
 }
 
 impl Kinematics {
@@ -148,6 +151,7 @@ pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics 
         support: Vec::with_capacity(nb),
         children: vec![Vec::new(); nb],
         vp: sym.vel_primed.clone(),
+        omega_local: Vec::with_capacity(nb),
     };
     if !with_u && base == 6 {
         for x in &mut k.vp[3..6] {
@@ -184,6 +188,7 @@ pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics 
                     support.push(i);
                 }
             }
+            k.omega_local.push(v.top);
             k.vel.push(v);
             k.support.push(support);
             continue;
@@ -195,6 +200,7 @@ pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics 
         let mut r = k.rot[p];
         let mut v = k.vel[p];
         let mut support = k.support[p].clone();
+        let mut wl = k.omega_local[p];
         for jt in &body.joints {
             let c = base + jt.coordinate;
             let ax = sp::const3(a, jt.axis);
@@ -210,10 +216,16 @@ pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics 
             v = sp::sadd(a, v, sv);
             let e = sp::rot(a, jt.axis, sin[jt.coordinate], cos[jt.coordinate]);
             r = sp::mm(a, &r, &e);
+            // ω in the frame after the joint: Eᵀ ω + axis θ̇ (the axis is fixed by E).
+            let wr = sp::mtv(a, &e, wl);
+            let ax = sp::const3(a, jt.axis);
+            let aw = sp::scale3(a, vp[c], ax);
+            wl = sp::add3(a, wr, aw);
             support.push(c);
         }
         k.rot.push(r);
         k.origin.push(o);
+        k.omega_local.push(wl);
         k.vel.push(v);
         k.support.push(support);
     }

@@ -44,12 +44,12 @@ pub fn trace(model: &Model) -> Traced {
         sp::unit(2)
     };
     let gp = rnea::gravity(model, a, &kin, &bf, gamma, model.gravity);
-    let h_u = rnea::body_momenta(a, &kin_u, &own);
+    let h_u = rnea::body_momenta_local(model, a, &kin_u, &bf);
     let hc = momentum::composite(model, a, &kin_u, &h_u);
     let pp = momentum::momentum(a, &kin_u, &hc);
     let xp = momentum::coriolis_transpose_v(a, &kin_u, &hc, &pp, floating);
     // C v by RNEA with u = 0 and no gravity (G is added with its exact ṗ rows).
-    let h = rnea::body_momenta(a, &kin, &own);
+    let h = rnea::body_momenta_local(model, a, &kin, &bf);
     let cv = rnea::bias(model, a, &kin, &own, &h, Sv::ZERO);
 
     let total_mass = model.total_mass();

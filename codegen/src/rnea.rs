@@ -70,6 +70,32 @@ pub fn body_momenta(a: &mut Arena, k: &Kinematics, inertia: &[Inertia]) -> Vec<S
         .collect()
 }
 
+/// Spatial momentum of every body from its own frame: `p = m (v + ω × c)`,
+/// `L = R (I_body ω_local) + c × p`, so the body's inertia is never rotated.
+pub fn body_momenta_local(
+    model: &Model,
+    a: &mut Arena,
+    k: &Kinematics,
+    bf: &BodyFrames,
+) -> Vec<Sv> {
+    (0..model.bodies.len())
+        .map(|f| {
+            let w = k.vel[f].top;
+            let c = bf.com[f];
+            let wxc = sp::cross(a, w, c);
+            let cdot = sp::add3(a, k.vel[f].bottom, wxc);
+            let p = sp::scale3(a, bf.mass[f], cdot);
+            let il = sp::nmv(a, &model.bodies[f].inertia, k.omega_local[f]);
+            let lw = sp::mv(a, &k.rot[f], il);
+            let cxp = sp::cross(a, c, p);
+            Sv {
+                top: sp::add3(a, lw, cxp),
+                bottom: p,
+            }
+        })
+        .collect()
+}
+
 /// RNEA with zero joint accelerations from the root acceleration `a0`: S_jᵀ f_b(j) per column.
 pub fn bias(
     model: &Model,

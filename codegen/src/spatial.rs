@@ -246,23 +246,56 @@ pub fn inertia_add(a: &mut Arena, x: &Inertia, y: &Inertia) -> Inertia {
 
 /// R I Rᵀ for a numeric symmetric I (the body's inertia about its CoM, in its frame), kept
 /// exactly symmetric (the lower triangle reuses the upper triangle's ids).
+///
+/// A diagonal I uses `R I Rᵀ = I_k 1 + Σ_{l≠k} (I_l − I_k) r_l r_lᵀ` (r_l the columns of R,
+/// `Σ r_l r_lᵀ = 1`), with k the column that costs most to form: two rank-one terms instead
+/// of three.
 pub fn rotate_inertia(a: &mut Arena, r: &M3, inertia: &[[f64; 3]; 3]) -> M3 {
-    // (R I) first: a numeric I folds into few products.
-    let mut ri = [[ZERO; 3]; 3];
-    for (row, out) in r.iter().zip(ri.iter_mut()) {
-        for (c, o) in out.iter_mut().enumerate() {
-            let col = const3(a, [inertia[0][c], inertia[1][c], inertia[2][c]]);
-            *o = a.dot(row, &col);
+    let diagonal = (0..3).all(|i| (0..3).all(|j| i == j || inertia[i][j] == 0.0));
+    let mut out = [[ZERO; 3]; 3];
+    if diagonal {
+        let cols: [V3; 3] = [
+            [r[0][0], r[1][0], r[2][0]],
+            [r[0][1], r[1][1], r[2][1]],
+            [r[0][2], r[1][2], r[2][2]],
+        ];
+        // Drop the column with the most non-constant entries.
+        let cost = |c: &V3| c.iter().filter(|&&x| a.as_const(x).is_none()).count();
+        let k = (0..3).max_by_key(|&l| (cost(&cols[l]), l)).unwrap_or(0);
+        let base = inertia[k][k];
+        for i in 0..3 {
+            for j in i..3 {
+                let mut acc = if i == j { a.constant(base) } else { ZERO };
+                for l in 0..3 {
+                    if l == k {
+                        continue;
+                    }
+                    let d = a.constant(inertia[l][l] - base);
+                    let s = a.mul(d, cols[l][i]);
+                    let t = a.mul(s, cols[l][j]);
+                    acc = a.add(acc, t);
+                }
+                out[i][j] = acc;
+            }
+        }
+    } else {
+        // (R I) first: a numeric I folds into few products.
+        let mut ri = [[ZERO; 3]; 3];
+        for (row, o) in r.iter().zip(ri.iter_mut()) {
+            for (c, e) in o.iter_mut().enumerate() {
+                let col = const3(a, [inertia[0][c], inertia[1][c], inertia[2][c]]);
+                *e = a.dot(row, &col);
+            }
+        }
+        for i in 0..3 {
+            for j in i..3 {
+                out[i][j] = a.dot(&ri[i], &r[j]);
+            }
         }
     }
-    let mut out = [[ZERO; 3]; 3];
     for i in 0..3 {
-        for j in 0..3 {
-            out[i][j] = if j < i {
-                out[j][i]
-            } else {
-                a.dot(&ri[i], &r[j])
-            };
+        for j in 0..i {
+            out[i][j] = out[j][i];
         }
     }
     out
