@@ -176,6 +176,10 @@ pub const MAX_BODIES: usize = 128;
 /// larger models are checked by the identities alone, and the report says so.
 pub const CROSS_CHECK_MAX_BODIES: usize = 24;
 
+/// Largest model for which the alternative forms of G ([`recursive::Alternative`]) are
+/// optimized too (it doubles the optimizer's time on the fused functions).
+pub const ALTERNATIVES_MAX_BODIES: usize = 16;
+
 /// Traces, checks and emits one validated model.
 pub fn generate(model: &model::Model) -> Result<Generated, Error> {
     if model.bodies.len() > MAX_BODIES {
@@ -186,10 +190,28 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             model.bodies.len()
         )));
     }
-    let mut traced = recursive::trace(model);
+    let (mut traced, alt) = recursive::trace(model);
     let dag_nodes = traced.arena.len();
     let residuals = check::check(&model.name, &traced, check::DEFAULT_STATES, CHECK_SEED)
         .map_err(Error::Check)?;
+    // Alternatives are tried only on small models (each doubles the optimizer's work).
+    let try_alternatives = model.bodies.len() <= ALTERNATIVES_MAX_BODIES;
+    // The alternative forms of the vectors with G must have the same values.
+    let mut alt_traced = traced.clone();
+    alt_traced.gravity.clone_from(&alt.gravity);
+    alt_traced.observer_vector.clone_from(&alt.observer_vector);
+    alt_traced.bias.clone_from(&alt.bias);
+    if try_alternatives {
+        check::agree(
+            &model.name,
+            &alt_traced,
+            &traced,
+            check::CROSS_CHECK_STATES,
+            CHECK_SEED,
+        )
+        .map_err(Error::Check)?;
+    }
+    drop(alt_traced);
     let cross_check = if model.bodies.len() <= CROSS_CHECK_MAX_BODIES {
         let reference = trace::trace(model);
         check::agree(
@@ -204,30 +226,39 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         check::CrossCheck::skipped(model.bodies.len(), CROSS_CHECK_MAX_BODIES)
     };
     let flat = |m: &Vec<Vec<expr::Id>>| -> Vec<expr::Id> { m.iter().flatten().copied().collect() };
-    let mcg: Vec<expr::Id> = flat(&traced.mass)
-        .into_iter()
-        .chain(flat(&traced.coriolis))
-        .chain(traced.gravity.iter().copied())
-        .collect();
-    let po: Vec<expr::Id> = traced
-        .momentum
-        .iter()
-        .chain(&traced.observer_vector)
-        .copied()
-        .collect();
-    let roots: [Vec<expr::Id>; 8] = [
-        flat(&traced.mass),
-        flat(&traced.coriolis),
-        traced.gravity.clone(),
-        traced.momentum.clone(),
-        traced.observer_vector.clone(),
-        traced.bias.clone(),
-        mcg,
-        po,
+    let cat = |parts: &[&[expr::Id]]| -> Vec<expr::Id> { parts.concat() };
+    let (m, c) = (flat(&traced.mass), flat(&traced.coriolis));
+    // Candidate roots of each function (every candidate computes the same values).
+    let candidates: [Vec<Vec<expr::Id>>; 8] = [
+        vec![m.clone()],
+        vec![c.clone()],
+        vec![traced.gravity.clone(), alt.gravity.clone()],
+        vec![traced.momentum.clone()],
+        vec![traced.observer_vector.clone(), alt.observer_vector.clone()],
+        vec![traced.bias.clone(), alt.bias.clone()],
+        vec![
+            cat(&[&m, &c, &traced.gravity]),
+            cat(&[&m, &c, &alt.gravity]),
+        ],
+        vec![
+            cat(&[&traced.momentum, &traced.observer_vector]),
+            cat(&[&traced.momentum, &alt.observer_vector]),
+        ],
     ];
-    let mut programs: Vec<optimize::Program> = Vec::with_capacity(roots.len());
-    for r in &roots {
-        programs.push(optimize::optimize(&mut traced.arena, r, CHECK_SEED).map_err(Error::Emit)?);
+    let mut programs: Vec<optimize::Program> = Vec::with_capacity(candidates.len());
+    for cands in &candidates {
+        let mut best: Option<optimize::Program> = None;
+        let n = if try_alternatives { cands.len() } else { 1 };
+        for r in &cands[..n] {
+            let p = optimize::optimize(&mut traced.arena, r, CHECK_SEED).map_err(Error::Emit)?;
+            if best
+                .as_ref()
+                .is_none_or(|b| p.counts.total() < b.counts.total())
+            {
+                best = Some(p);
+            }
+        }
+        programs.extend(best);
     }
     let specs: Vec<emit::FunctionSpec<'_>> = FUNCTIONS
         .iter()

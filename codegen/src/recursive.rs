@@ -18,8 +18,9 @@ use crate::spatial::{self as sp, M3, Sv};
 use crate::trace::Traced;
 use crate::{coriolis, crba, momentum, rnea};
 
-/// Traces M, C, G and the three vectors of a validated model with the recursive algorithms.
-pub fn trace(model: &Model) -> Traced {
+/// Traces M, C, G and the three vectors of a validated model with the recursive algorithms;
+/// also returns the [`Alternative`] forms of the vectors that contain G.
+pub fn trace(model: &Model) -> (Traced, Alternative) {
     let mut sym = Symbols::new(model);
     // Without u for M, C, G and C v + G; with it for the momentum and Cᵀv (see
     // `kinematics::kinematics`).
@@ -43,7 +44,9 @@ pub fn trace(model: &Model) -> Traced {
     } else {
         sp::unit(2)
     };
-    let gp = rnea::gravity(model, a, &kin, &bf, gamma, model.gravity);
+    let gp = rnea::gravity_local(model, a, floating, gamma, model.gravity);
+    // The root-frame G shares the CoM positions with M and C: cheaper inside a fused function.
+    let gp_shared = rnea::gravity(model, a, &kin, &bf, gamma, model.gravity);
     let h_u = rnea::body_momenta_local(model, a, &kin_u, &bf);
     let hc = momentum::composite(model, a, &kin_u, &h_u);
     let pp = momentum::momentum(a, &kin_u, &hc);
@@ -53,7 +56,8 @@ pub fn trace(model: &Model) -> Traced {
     let cv = rnea::bias(model, a, &kin, &own, &h, Sv::ZERO);
 
     let total_mass = model.total_mass();
-    let (mass, coriolis, gravity, momentum, observer_vector, bias);
+    let (mass, coriolis, momentum);
+    let (gravity, observer_vector, bias);
     if floating {
         // C = T (C'_§4 − M' Ω) Tᵀ, whose ṗ columns vanish: J_c's ṗ columns are the constant
         // I₃ and W's are zero, so every §4 term of a ṗ column is zero. Only the ṗ rows rotate.
@@ -75,47 +79,28 @@ pub fn trace(model: &Model) -> Traced {
                 m[i][j] = m[j][i];
             }
         }
-        let c = rotate_rows(a, &rot, &cp);
-        let mut gv = rotate_vec(a, &rot, &gp);
-        gv[3] = ZERO;
-        gv[4] = ZERO;
-        gv[5] = a.constant(total_mass * model.gravity);
-        let pv = rotate_vec(a, &rot, &pp);
-        // (C'_§4ᵀ v' + Ω p') vanishes on the u rows: Ṡ_u = (0, ω × e_k) pairs with the total
-        // momentum P to (P × ω)_k, and (Ω p')_u = ω × P.
-        let mut xv = xp.clone();
-        for i in 0..nv {
-            if (3..6).contains(&i) {
-                xv[i] = ZERO;
-            }
-            xv[i] = a.sub(xv[i], gv[i]);
-        }
-        let mut yv = rotate_vec(a, &rot, &cv);
-        for i in 0..nv {
-            yv[i] = a.add(yv[i], gv[i]);
-        }
         mass = m;
-        coriolis = c;
-        gravity = gv;
-        momentum = pv;
-        observer_vector = xv;
-        bias = yv;
+        coriolis = rotate_rows(a, &rot, &cp);
+        momentum = rotate_vec(a, &rot, &pp);
     } else {
         for i in 0..nv {
             for j in 0..i {
                 mp[i][j] = mp[j][i];
             }
         }
-        let xv: Vec<Id> = (0..nv).map(|i| a.sub(xp[i], gp[i])).collect();
-        let yv: Vec<Id> = (0..nv).map(|i| a.add(cv[i], gp[i])).collect();
         mass = mp;
         coriolis = cp;
-        gravity = gp;
         momentum = pp;
-        observer_vector = xv;
-        bias = yv;
     }
-    Traced {
+    let g = model.gravity;
+    (gravity, observer_vector, bias) = vectors(a, floating, &rot, &gp, &xp, &cv, total_mass, g);
+    let (g2, x2, b2) = vectors(a, floating, &rot, &gp_shared, &xp, &cv, total_mass, g);
+    let alt = Alternative {
+        gravity: g2,
+        observer_vector: x2,
+        bias: b2,
+    };
+    let t = Traced {
         arena: sym.arena,
         vars: sym.vars,
         floating,
@@ -127,7 +112,58 @@ pub fn trace(model: &Model) -> Traced {
         momentum,
         observer_vector,
         bias,
+    };
+    (t, alt)
+}
+
+/// The same G, Cᵀv − G and C v + G from the root-frame G of [`rnea::gravity`] (another DAG
+/// with the same values): the generator emits whichever costs fewer operations per function.
+#[derive(Clone, Debug)]
+pub struct Alternative {
+    /// G.
+    pub gravity: Vec<Id>,
+    /// Cᵀ v − G.
+    pub observer_vector: Vec<Id>,
+    /// C v + G.
+    pub bias: Vec<Id>,
+}
+
+/// G, Cᵀv − G and C v + G of the true velocities from the primed G', C'_§4ᵀv' + Ω p' and C'v'.
+#[allow(clippy::too_many_arguments)]
+fn vectors(
+    a: &mut crate::expr::Arena,
+    floating: bool,
+    rot: &M3,
+    gp: &[Id],
+    xp: &[Id],
+    cv: &[Id],
+    total_mass: f64,
+    g: f64,
+) -> (Vec<Id>, Vec<Id>, Vec<Id>) {
+    let nv = gp.len();
+    if !floating {
+        let xv = (0..nv).map(|i| a.sub(xp[i], gp[i])).collect();
+        let yv = (0..nv).map(|i| a.add(cv[i], gp[i])).collect();
+        return (gp.to_vec(), xv, yv);
     }
+    let mut gv = rotate_vec(a, rot, gp);
+    gv[3] = ZERO;
+    gv[4] = ZERO;
+    gv[5] = a.constant(total_mass * g);
+    // (C'_§4ᵀ v' + Ω p') vanishes on the u rows: Ṡ_u = (0, ω × e_k) pairs with the total
+    // momentum P to (P × ω)_k, and (Ω p')_u = ω × P.
+    let mut xv = xp.to_vec();
+    for i in 0..nv {
+        if (3..6).contains(&i) {
+            xv[i] = ZERO;
+        }
+        xv[i] = a.sub(xv[i], gv[i]);
+    }
+    let mut yv = rotate_vec(a, rot, cv);
+    for i in 0..nv {
+        yv[i] = a.add(yv[i], gv[i]);
+    }
+    (gv, xv, yv)
 }
 
 /// Rows 3..6 ← R · rows 3..6.

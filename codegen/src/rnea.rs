@@ -133,3 +133,82 @@ pub fn bias(
         .map(|j| sp::sdot(a, k.col[j], force[k.col_body[j]]))
         .collect()
 }
+
+/// G' by the same identity in each joint's own frame, where the joint axis is a constant:
+/// `G'_j = (g γ_j) · (a_j × d_j)`, with γ_j the world's up and d_j the subtree's first mass
+/// moment about the joint's origin, both in the frame just after joint j. γ is carried down
+/// the chain and d up it by one elementary rotation per joint, so a principal axis costs a
+/// few operations per joint. The floating base's rows are `(m c)_tree × g γ` (angular) and
+/// `g m γ` (linear, replaced by `g m e3` in the world frame).
+pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g: f64) -> Vec<Id> {
+    let nb = model.bodies.len();
+    let base = if floating { 6 } else { 0 };
+    let nv = model.nv();
+    let mut out = vec![crate::expr::ZERO; nv];
+    let theta0 = if floating { 12 } else { 0 };
+    let trig = |a: &mut Arena, c: usize| {
+        let v = a.var_id((theta0 + c) as u32);
+        (a.sin(v), a.cos(v))
+    };
+    let gk = a.constant(g);
+    let gg = sp::scale3(a, gk, gamma);
+    // Forward: g γ in each body frame, and after each joint.
+    let mut gamma_body: Vec<V3> = Vec::with_capacity(nb);
+    let mut gamma_joint: Vec<Vec<V3>> = Vec::with_capacity(nb);
+    let mut rots: Vec<Vec<sp::M3>> = Vec::with_capacity(nb);
+    for body in &model.bodies {
+        let mut x = match body.parent {
+            Some(p) => gamma_body[p],
+            None => gg,
+        };
+        let mut gj = Vec::new();
+        let mut rs = Vec::new();
+        for jt in &body.joints {
+            let (s, c) = trig(a, jt.coordinate);
+            let e = sp::rot(a, jt.axis, s, c);
+            x = sp::mtv(a, &e, x);
+            gj.push(x);
+            rs.push(e);
+        }
+        gamma_body.push(x);
+        gamma_joint.push(gj);
+        rots.push(rs);
+    }
+    // Backward: first moment of each subtree about its body origin, in its body frame.
+    let mut mass: Vec<f64> = model.bodies.iter().map(|b| b.mass).collect();
+    let mut d: Vec<V3> = model
+        .bodies
+        .iter()
+        .map(|b| {
+            let mc = [b.mass * b.com[0], b.mass * b.com[1], b.mass * b.com[2]];
+            sp::const3(a, mc)
+        })
+        .collect();
+    for f in (0..nb).rev() {
+        let body = &model.bodies[f];
+        let mut x = d[f];
+        for (k, jt) in body.joints.iter().enumerate().rev() {
+            let ax = sp::const3(a, jt.axis);
+            let axd = sp::cross(a, ax, x);
+            out[base + jt.coordinate] = sp::dot3(a, gamma_joint[f][k], axd);
+            x = sp::mv(a, &rots[f][k], x);
+        }
+        if let Some(p) = body.parent {
+            // Moment about the parent's origin: add m_subtree · origin.
+            let o = body.origin;
+            let mo = sp::const3(a, [mass[f] * o[0], mass[f] * o[1], mass[f] * o[2]]);
+            let moved = sp::add3(a, x, mo);
+            d[p] = sp::add3(a, d[p], moved);
+            mass[p] += mass[f];
+        }
+    }
+    if floating {
+        let t = sp::cross(a, d[0], gg);
+        out[..3].copy_from_slice(&t);
+        let mg = a.constant(mass[0] * g);
+        for i in 0..3 {
+            out[3 + i] = a.mul(mg, gamma[i]);
+        }
+    }
+    out
+}

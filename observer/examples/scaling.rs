@@ -49,6 +49,10 @@ struct Row {
     ops_gravity: usize,
     ops_mcg_separate: usize,
     ops_mcg_fused: usize,
+    ops_bias: usize,
+    ops_momentum: usize,
+    ops_observer_vector: usize,
+    ops_observer_fused: usize,
     lets_total: usize,
     source_kib: f64,
     compile_s: Option<f64>,
@@ -267,6 +271,10 @@ fn run() -> Result<(), String> {
             ops_gravity: ops("gravity"),
             ops_mcg_separate: ops("mass_matrix") + ops("coriolis_matrix") + ops("gravity"),
             ops_mcg_fused: ops("mass_coriolis_gravity"),
+            ops_bias: ops("bias"),
+            ops_momentum: ops("momentum"),
+            ops_observer_vector: ops("observer_vector"),
+            ops_observer_fused: ops("momentum_observer_vector"),
             lets_total: g.report.functions.iter().map(|f| f.lets).sum(),
             source_kib: g.source.len() as f64 / 1024.0,
             ..Row::default()
@@ -335,12 +343,12 @@ fn print_table(rows: &[Row]) {
     let opt =
         |x: Option<f64>, d: usize| x.map(|v| format!("{v:.d$}")).unwrap_or_else(|| "-".into());
     println!(
-        "| N | nv | gen (s) | ops M | ops C | ops G | ops M+C+G fused | source (KiB) | compile (s) | M (ns) | C (ns) | G (ns) | M+C+G fused (ns) | ref M (ns) | ref C (ns) | ref G (ns) | ref M+C+G (ns) | speed-up M+C+G |"
+        "| N | nv | gen (s) | ops M | ops C | ops G | ops M+C+G fused | ops bias | ops momentum | ops observer_vector | source (KiB) | compile (s) | M (ns) | C (ns) | G (ns) | M+C+G fused (ns) | ref M (ns) | ref C (ns) | ref G (ns) | ref M+C+G (ns) | speed-up M+C+G |"
     );
-    println!("|{}", "---|".repeat(18));
+    println!("|{}", "---|".repeat(21));
     for r in rows {
         println!(
-            "| {} | {} | {:.2} | {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {} |",
+            "| {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {} |",
             r.bodies,
             r.nv,
             r.generation_s,
@@ -348,6 +356,9 @@ fn print_table(rows: &[Row]) {
             r.ops_coriolis,
             r.ops_gravity,
             r.ops_mcg_fused,
+            r.ops_bias,
+            r.ops_momentum,
+            r.ops_observer_vector,
             r.source_kib,
             opt(r.compile_s, 1),
             opt(r.ns_mass, 0),
@@ -370,6 +381,34 @@ fn print_table(rows: &[Row]) {
     println!("  ops M: {}", slope(rows, |r| Some(r.ops_mass as f64)));
     println!("  ops C: {}", slope(rows, |r| Some(r.ops_coriolis as f64)));
     println!("  ops G: {}", slope(rows, |r| Some(r.ops_gravity as f64)));
+    println!("  ops bias: {}", slope(rows, |r| Some(r.ops_bias as f64)));
+    println!(
+        "  ops momentum: {}",
+        slope(rows, |r| Some(r.ops_momentum as f64))
+    );
+    println!(
+        "  ops observer_vector: {}",
+        slope(rows, |r| Some(r.ops_observer_vector as f64))
+    );
+    println!(
+        "  ops momentum_observer_vector (fused): {}",
+        slope(rows, |r| Some(r.ops_observer_fused as f64))
+    );
+    if rows.len() >= 2 {
+        let (a, b) = (&rows[0], &rows[rows.len() - 1]);
+        let fit = |x: f64, y: f64| (y / x).ln() / (b.bodies as f64 / a.bodies as f64).ln();
+        println!(
+            "  over N = {}..{}: M {:.2}, C {:.2}, G {:.2}, bias {:.2}, momentum {:.2}, observer_vector {:.2}",
+            a.bodies,
+            b.bodies,
+            fit(a.ops_mass as f64, b.ops_mass as f64),
+            fit(a.ops_coriolis as f64, b.ops_coriolis as f64),
+            fit(a.ops_gravity as f64, b.ops_gravity as f64),
+            fit(a.ops_bias as f64, b.ops_bias as f64),
+            fit(a.ops_momentum as f64, b.ops_momentum as f64),
+            fit(a.ops_observer_vector as f64, b.ops_observer_vector as f64),
+        );
+    }
     println!("  compile time: {}", slope(rows, |r| r.compile_s));
     println!("  compiled M time: {}", slope(rows, |r| r.ns_mass));
     println!("  compiled C time: {}", slope(rows, |r| r.ns_coriolis));

@@ -569,8 +569,8 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
             targets.push(Target {
                 what: "compiled M+C+G speed-up over the reference (interleaved batches)".into(),
                 measured: speedup,
-                target: ">= 10x".into(),
-                met: speedup >= 10.0,
+                target: ">= 15x".into(),
+                met: speedup >= 15.0,
             });
             targets.push(Target {
                 what: "compiled M+C+G (ns)".into(),
@@ -615,8 +615,8 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
             targets.push(Target {
                 what: "observer step: momentum + observer_vector + update (ns)".into(),
                 measured: st.median_ns,
-                target: "<= ~250 ns".into(),
-                met: st.median_ns <= 250.0,
+                target: "<= 150 ns".into(),
+                met: st.median_ns <= 150.0,
             });
         }
     }

@@ -23,7 +23,14 @@ pub struct Args {
     /// Target duration of one batch, in milliseconds.
     #[arg(long, default_value_t = 0.1)]
     pub batch_ms: f64,
+    /// Cold states: cycle through 4,096 varying input states (about 1 MB of typed inputs, more
+    /// than the L1 and L2 data caches) instead of 64, as a caller stepping through a log does.
+    #[arg(long)]
+    pub cold: bool,
 }
+
+/// Input states of `--cold`.
+pub const COLD_POOL: usize = 4096;
 
 /// Runs `aerobat bench`.
 pub fn run(args: Args) -> CliResult {
@@ -46,6 +53,11 @@ pub fn run(args: Args) -> CliResult {
     let opts = Options {
         batches: args.batches,
         batch_seconds: args.batch_ms * 1e-3,
+        pool: if args.cold {
+            COLD_POOL
+        } else {
+            Options::default().pool
+        },
         ..Options::default()
     };
     let report = bench::run(entry, &model, &opts)?;
