@@ -168,9 +168,10 @@ const OUTPUTS: [&[bool]; 8] = [
 ];
 
 /// Largest model the generator accepts (bodies, root included). Emitted code is straight-line,
-/// and M and C have O(N²) entries each: at this size generation takes about TODO s and
-/// the code compiles in about TODO s on a 2-core machine. Larger trees are refused at once.
-pub const MAX_BODIES: usize = 128;
+/// and M and C have O(N²) entries each. Measured on a floating chain (2-core machine): 64
+/// bodies generate in about 5 s with 1.0 GB of memory (16 MB of source); 100 bodies took 19 s
+/// and 2.2 GB. Larger trees are refused at once, before any work.
+pub const MAX_BODIES: usize = 64;
 
 /// Largest model cross-checked against the §4 trace at build time (its cost grows as N³);
 /// larger models are checked by the identities alone, and the report says so.

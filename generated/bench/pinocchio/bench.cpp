@@ -6,11 +6,10 @@
 //   observer: the same three, then M v and Cᵀ v − g (the momentum observer's terms)
 // and, with --check, prints one state and its joint-space mass block M_θθ (independent of the
 // floating-base velocity convention) as JSON, for the script to compare with `aerobat dynamics`.
+#include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
-#include <pinocchio/multibody/data.hpp>
-#include <pinocchio/multibody/model.hpp>
 
 #include <algorithm>
 #include <chrono>
