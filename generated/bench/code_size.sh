@@ -11,11 +11,21 @@ cd "$(dirname "$0")/../.."
 model="${1:-aerobat}"
 cargo build --release -p observer --bin aerobat >&2
 bin=target/release/aerobat
-printf '%-40s %8s\n' "function (generated::$model)" "bytes"
-nm -S --size-sort -C "$bin" |
-  awk -v pre="generated::${model}::" '
-    { name = $4; for (i = 5; i <= NF; i++) name = name " " $i }
-    index(name, pre) == 1 {
-      sub(pre, "", name); sub(/::h[0-9a-f]+$/, "", name)
-      printf "%-40s %8d\n", name, strtonum("0x" $2)
-    }'
+nm -S --size-sort -C "$bin" | python3 -c '
+import re, sys
+model = sys.argv[1]
+seen = {}
+for line in sys.stdin:
+    parts = line.split(None, 3)
+    if len(parts) < 4:
+        continue
+    name = parts[3].strip()
+    # Free functions, and trait methods of the model type that carry their own body.
+    m = re.fullmatch(r"generated::%s::(\w+)" % model, name) or re.fullmatch(
+        r"<generated::%s::Model as generated::Dynamics<\d+_usize>>::(\w+)" % model, name)
+    if m:
+        seen[m.group(1)] = max(seen.get(m.group(1), 0), int(parts[1], 16))
+print("%-32s %8s" % ("function (generated::" + model + ")", "bytes"))
+for k, v in sorted(seen.items(), key=lambda kv: kv[1]):
+    print("%-32s %8d" % (k, v))
+' "$model"

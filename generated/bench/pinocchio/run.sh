@@ -27,7 +27,7 @@ S="$(cd $S && pwd)"
 python3 "$here/model_to_cpp.py" "$root/models/$model.json" >"$work/model.hpp"
 if [ ! -x "$work/bench" ] || [ "$here/bench.cpp" -nt "$work/bench" ] || ! cmp -s "$work/model.hpp" "$work/model.hpp.built"; then
   echo "compiling the Pinocchio bench (about 3 minutes)..." >&2
-  g++ -std=c++17 -O3 -march=native -DNDEBUG -DBOOST_MPL_LIMIT_LIST_SIZE=30 \
+  g++ -w -std=c++17 -O3 -march=native -DNDEBUG -DBOOST_MPL_LIMIT_LIST_SIZE=30 \
     -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS \
     -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -I"$work" -I"$S/include" -I"$S/include/eigen3" \
     "$here/bench.cpp" -o "$work/bench" -L"$S/lib" -lpinocchio_default -Wl,-rpath,"$S/lib"
