@@ -27,6 +27,9 @@ pub struct FunctionSpec<'a> {
     pub outputs: &'static [bool],
     /// Whether the function takes the velocity argument.
     pub takes_v: bool,
+    /// Emit the function as output `.1` (the index) of another emitted function with the same
+    /// arguments instead of its own body (one copy of large code; see `codegen::generate`).
+    pub delegate: Option<(&'static str, usize)>,
 }
 
 fn var_ident(kind: VarKind) -> Ident {
@@ -474,6 +477,36 @@ pub fn emit_module(
     };
     let mut fns = Vec::new();
     for f in functions {
+        if let Some((target, index)) = f.delegate {
+            let ident = format_ident!("{}", f.name);
+            let target = format_ident!("{}", target);
+            let index = syn::Index::from(index);
+            let doc1 = f.doc;
+            let doc2 = format!(
+                " Returns output {} of `{}` (one copy of the code for large models).",
+                index.index, target
+            );
+            let ret = if f.outputs[0] {
+                quote!(SMatrix<f64, NV, NV>)
+            } else {
+                quote!(SVector<f64, NV>)
+            };
+            let (args, call) = if f.takes_v {
+                (quote!(q: &Config, v: &SVector<f64, NV>), quote!(q, v))
+            } else {
+                (quote!(q: &Config), quote!(q))
+            };
+            fns.push(quote! {
+                #[doc = #doc1]
+                #[doc = ""]
+                #[doc = #doc2]
+                #[inline]
+                pub fn #ident(#args) -> #ret {
+                    #target(#call).#index
+                }
+            });
+            continue;
+        }
         let lets = f.program.lets.len();
         // (cfg attribute, chunked?) variants to emit.
         let variants: Vec<(TokenStream, bool)> = if lets <= CHUNK_LIMIT {

@@ -181,6 +181,13 @@ pub const CROSS_CHECK_MAX_BODIES: usize = 24;
 /// optimized too (it doubles the optimizer's time on the fused functions).
 pub const ALTERNATIVES_MAX_BODIES: usize = 16;
 
+/// From this many bodies on, `coriolis_matrix` returns the C of the fused
+/// `mass_coriolis_gravity` instead of carrying a second copy of the O(N²) Coriolis code: a
+/// quarter less code to compile (N = 32: C is about 80 % of the fused function's operations),
+/// for about a quarter more work per separate `coriolis_matrix` call. The report then gives
+/// `coriolis_matrix` the fused function's counts.
+pub const SHARED_CORIOLIS_MIN_BODIES: usize = 24;
+
 /// Traces, checks and emits one validated model.
 pub fn generate(model: &model::Model) -> Result<Generated, Error> {
     if model.bodies.len() > MAX_BODIES {
@@ -246,8 +253,14 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             cat(&[&traced.momentum, &alt.observer_vector]),
         ],
     ];
+    let share_coriolis = model.bodies.len() >= SHARED_CORIOLIS_MIN_BODIES;
     let mut programs: Vec<optimize::Program> = Vec::with_capacity(candidates.len());
-    for cands in &candidates {
+    for (k, cands) in candidates.iter().enumerate() {
+        if k == 1 && share_coriolis {
+            // Placeholder, replaced by the fused program below (never emitted).
+            programs.push(optimize::schedule(&traced.arena, &[]));
+            continue;
+        }
         let mut best: Option<optimize::Program> = None;
         let n = if try_alternatives { cands.len() } else { 1 };
         for r in &cands[..n] {
@@ -261,6 +274,9 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         }
         programs.extend(best);
     }
+    if share_coriolis {
+        programs[1] = programs[6].clone();
+    }
     let specs: Vec<emit::FunctionSpec<'_>> = FUNCTIONS
         .iter()
         .zip(&programs)
@@ -271,6 +287,7 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             program,
             outputs: OUTPUTS[k],
             takes_v: k == 1 || k >= 3,
+            delegate: (k == 1 && share_coriolis).then_some(("mass_coriolis_gravity", 1)),
         })
         .collect();
     let source = emit::emit_module(model, &traced, &specs, VERSION).map_err(Error::Emit)?;

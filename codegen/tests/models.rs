@@ -98,3 +98,15 @@ fn oversized_model_is_refused_at_once_naming_the_limit() {
         "{text}"
     );
 }
+
+#[test]
+fn large_model_shares_the_coriolis_code_and_is_cross_checked() {
+    let n = codegen::SHARED_CORIOLIS_MIN_BODIES;
+    let m = codegen::model::parse(&chain_json(n), "<chain>").expect("valid model");
+    let g = codegen::generate(&m).expect("generates");
+    assert!(g.source.contains("mass_coriolis_gravity(q, v).1"));
+    syn::parse_file(&g.source).expect("emitted source parses");
+    let r = &g.report;
+    assert_eq!(r.cross_check.against, "section4_trace");
+    assert!(r.cross_check.max_relative <= codegen::check::CROSS_CHECK_TOLERANCE);
+}
