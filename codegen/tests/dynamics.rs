@@ -169,3 +169,30 @@ fn rigid_body_euler_equations() {
         );
     }
 }
+
+/// The build-time cross-check has teeth: the recursive trace agrees with the §4 trace, and a
+/// skew perturbation of C (C + X with X skew keeps Ṁ = C + Cᵀ) is refused by the comparison,
+/// naming the entry.
+#[test]
+fn cross_check_refuses_a_c_that_the_identities_accept() {
+    let m = load("aerobat");
+    let (good, _) = codegen::recursive::trace(&m);
+    let reference = trace(&m);
+    let ok = check::agree("aerobat", &good, &reference, 4, 9).expect("traces agree");
+    assert!(ok.max_relative <= check::CROSS_CHECK_TOLERANCE);
+    let mut bad = good.clone();
+    // X = ε (e_6 e_7ᵀ − e_7 e_6ᵀ) scaled by a velocity, so that C stays linear in v.
+    let v0 = bad.arena.var_id(
+        bad.vars
+            .iter()
+            .position(|k| *k == codegen::trace::VarKind::Vel(0))
+            .expect("v0") as u32,
+    );
+    let x = bad.arena.scale(1e-3, v0);
+    let nx = bad.arena.neg(x);
+    bad.coriolis[6][7] = bad.arena.add(bad.coriolis[6][7], x);
+    bad.coriolis[7][6] = bad.arena.add(bad.coriolis[7][6], nx);
+    let e = check::agree("aerobat", &bad, &reference, 4, 9).expect_err("refused");
+    assert!(e.identity.starts_with("C:"), "{e}");
+    assert!(e.entry == (6, 7) || e.entry == (7, 6), "{e}");
+}
