@@ -188,6 +188,11 @@ pub const ALTERNATIVES_MAX_BODIES: usize = 16;
 /// `coriolis_matrix` the fused function's counts.
 pub const SHARED_CORIOLIS_MIN_BODIES: usize = 24;
 
+/// The factoring variant of [`optimize::rewrite`] used alone above
+/// [`ALTERNATIVES_MAX_BODIES`] (on a 32-body chain it gives the same op count as trying both
+/// variants, in about 60 % of the time).
+pub const VARIANT_LARGE: u8 = 0;
+
 /// Traces, checks and emits one validated model.
 pub fn generate(model: &model::Model) -> Result<Generated, Error> {
     if model.bodies.len() > MAX_BODIES {
@@ -254,6 +259,12 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         ],
     ];
     let share_coriolis = model.bodies.len() >= SHARED_CORIOLIS_MIN_BODIES;
+    // Large models try one factoring variant only (the optimizer's time is most of theirs).
+    let variants: &[u8] = if try_alternatives {
+        &[0, 2]
+    } else {
+        &[VARIANT_LARGE]
+    };
     let mut programs: Vec<optimize::Program> = Vec::with_capacity(candidates.len());
     for (k, cands) in candidates.iter().enumerate() {
         if k == 1 && share_coriolis {
@@ -264,7 +275,8 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         let mut best: Option<optimize::Program> = None;
         let n = if try_alternatives { cands.len() } else { 1 };
         for r in &cands[..n] {
-            let p = optimize::optimize(&mut traced.arena, r, CHECK_SEED).map_err(Error::Emit)?;
+            let p = optimize::optimize_with(&mut traced.arena, r, CHECK_SEED, variants)
+                .map_err(Error::Emit)?;
             if best
                 .as_ref()
                 .is_none_or(|b| p.counts.total() < b.counts.total())

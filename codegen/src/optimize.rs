@@ -531,11 +531,21 @@ pub fn verify(
 /// repeated while it helps; the variant with
 /// the fewest operations is kept (the plain schedule of the traced outputs included).
 pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, String> {
+    optimize_with(arena, roots, seed, &[0, 2])
+}
+
+/// [`optimize`] with a chosen list of factoring variants (`split` values of [`rewrite`]).
+pub fn optimize_with(
+    arena: &mut Arena,
+    roots: &[Id],
+    seed: u64,
+    variants: &[u8],
+) -> Result<Program, String> {
     let mut best = schedule(arena, roots);
     let mut best_roots = roots.to_vec();
     let mut best_split = 0;
     // Variant 1 (split numeric multiples only) never beat both others on the shipped models.
-    for split in [0, 2] {
+    for &split in variants {
         let mut cur = roots.to_vec();
         let mut cur_ops = usize::MAX;
         for _ in 0..MAX_PASSES {
