@@ -110,3 +110,17 @@ fn large_model_shares_the_coriolis_code_and_is_cross_checked() {
     assert_eq!(r.cross_check.against, "section4_trace");
     assert!(r.cross_check.max_relative <= codegen::check::CROSS_CHECK_TOLERANCE);
 }
+
+/// Generation is byte-reproducible: the same model gives the same source and the same report
+/// (which carries no wall-clock times).
+#[test]
+fn generation_is_byte_reproducible() {
+    let path = models_dir().join("aerobat.json");
+    let a = codegen::generate_file(&path).expect("generates");
+    let b = codegen::generate_file(&path).expect("generates");
+    assert_eq!(a.source, b.source);
+    let ja = serde_json::to_string_pretty(&a.report).expect("json");
+    let jb = serde_json::to_string_pretty(&b.report).expect("json");
+    assert_eq!(ja, jb);
+    assert!(!ja.contains("_ms"), "no timings in the report");
+}
