@@ -4,7 +4,12 @@
 //! state the checker verifies M = Mᵀ, M ≻ 0 (Cholesky), Ṁ = C + Cᵀ, and that
 //! the directly traced vectors equal their matrix forms. Ṁ is the DAG's exact
 //! symbolic time derivative along the motion (Ṙ_B = R_B S(ω_B), ṗ_B, θ̇), not a
-//! finite difference.
+//! finite difference. Each relative residual divides by the larger of the identity's own scale
+//! and an absolute floor from the model's magnitudes at that state (|M||v| for Ṁ and C), so a
+//! constant M or an identically zero C is judged against rounding, not against zero.
+//!
+//! [`agree`] compares two traces of one model output by output: the generator runs it between
+//! the emitted recursive trace and the independent §4 trace ([`crate::trace`]).
 
 use crate::expr::{Arena, Id};
 use crate::trace::{Traced, VarKind};
@@ -68,7 +73,11 @@ impl fmt::Display for CheckError {
             self.state,
             self.relative,
             self.absolute,
-            TOLERANCE
+            if self.identity.contains("§4 trace") {
+                CROSS_CHECK_TOLERANCE
+            } else {
+                TOLERANCE
+            }
         )
     }
 }

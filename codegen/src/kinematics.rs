@@ -253,8 +253,3 @@ pub fn body_frames(model: &Model, a: &mut Arena, k: &Kinematics) -> BodyFrames {
     }
     BodyFrames { com, mass }
 }
-
-/// Bodies in an order where every child precedes its parent (for backward passes).
-pub fn leaves_first(model: &Model) -> impl Iterator<Item = usize> {
-    (0..model.bodies.len()).rev()
-}
