@@ -503,15 +503,38 @@ pub fn verify(
 ) -> Result<f64, String> {
     let mut rng = crate::check::Rng::new(seed);
     let mut worst = 0.0f64;
+    // Nodes the traced outputs are computed from: rounding differences between two orders of
+    // evaluation scale with these magnitudes (at most about 10⁴ ε of the largest for the sums
+    // the generator builds), so that bound is also accepted as an absolute difference. Outputs
+    // that are zero up to rounding (the G of a joint about the vertical) would otherwise
+    // compare noise with noise.
+    let mut cone = vec![false; arena.len()];
+    let mut stack: Vec<Id> = old.to_vec();
+    while let Some(id) = stack.pop() {
+        if std::mem::replace(&mut cone[id as usize], true) {
+            continue;
+        }
+        match arena.node(id) {
+            Node::Add(a, b) | Node::Mul(a, b) => stack.extend([a, b]),
+            Node::Neg(a) => stack.push(a),
+            _ => {}
+        }
+    }
     for s in 0..states {
         let vars: Vec<f64> = (0..arena.var_names.len())
             .map(|_| rng.uniform(-1.0, 1.0))
             .collect();
         let val = arena.eval(&vars);
+        let floor = val
+            .iter()
+            .zip(&cone)
+            .filter(|(_, c)| **c)
+            .fold(0.0f64, |m, (x, _)| m.max(x.abs()))
+            * (ROUNDING_TERMS * f64::EPSILON / crate::check::TOLERANCE);
         let scale = old
             .iter()
             .map(|&i| val[i as usize].abs())
-            .fold(1e-300, f64::max);
+            .fold(floor.max(1e-300), f64::max);
         for (k, (&a, &b)) in old.iter().zip(new).enumerate() {
             let r = (val[a as usize] - val[b as usize]).abs() / scale;
             if !(r <= crate::check::TOLERANCE) {
@@ -573,6 +596,9 @@ pub fn optimize_with(
     verify(arena, roots, &best_roots, 2, seed)?;
     Ok(best)
 }
+
+/// Terms whose rounding errors [`verify`] allows to accumulate (see there).
+const ROUNDING_TERMS: f64 = 1e4;
 
 /// Rewrite passes per variant (each pass exposes new single-use sums to the next).
 const MAX_PASSES: usize = 4;

@@ -46,6 +46,20 @@ fn c_floor(sub: &Subject, c: &Case) -> f64 {
     sub.mass(&c.state).amax() * c.v.amax()
 }
 
+/// Absolute floor of G-like scales: total mass × g × the sum of all offsets (a bound on any
+/// lever arm), so that a G that vanishes identically (a joint about the vertical) is judged
+/// against rounding at the model's scale.
+fn g_floor(sub: &Subject) -> f64 {
+    let m = sub.reference.model();
+    let norm = |x: &[f64; 3]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+    let lever: f64 = m
+        .bodies
+        .iter()
+        .map(|b| norm(&b.origin) + norm(&b.com))
+        .sum();
+    m.total_mass() * m.gravity * lever
+}
+
 /// Step for the central difference: displacement δ = h‖v‖∞ = 1e-4.
 fn fd_step(v: &DVector<f64>) -> f64 {
     1e-4 / v.amax().max(1e-3)
@@ -106,10 +120,13 @@ pub fn check_rnea(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
     let cv_g = &cc * &c.v + &g;
     let rnea_v = sub.reference.rnea(&mut d, &c.state, &c.v, &zero);
     let rnea_0 = sub.reference.rnea(&mut d, &c.state, &zero, &zero);
-    let scale = (cc.abs() * c.v.abs() + g.abs()).amax();
+    let scale = (cc.abs() * c.v.abs() + g.abs())
+        .amax()
+        .max(c_floor(sub, c) * c.v.amax())
+        .max(g_floor(sub));
     let e = rel_err_vec(&cv_g, &rnea_v, scale);
     prop_assert!(e <= AGREE, "C v + G vs RNEA(q, v, 0): relative {e:e}");
-    let e = rel_err_vec(&g, &rnea_0, g.amax());
+    let e = rel_err_vec(&g, &rnea_0, g.amax().max(g_floor(sub)));
     prop_assert!(e <= AGREE, "G vs RNEA(q, 0, 0): relative {e:e}");
     Ok(())
 }
@@ -132,7 +149,7 @@ pub fn check_agree(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
         .max(c_floor(sub, c) * c.v.amax());
     let e = rel_err_vec(&(&cc * &c.v), &cv_ref, scale);
     prop_assert!(e <= AGREE, "C v vs RNEA: relative {e:e}");
-    let e = rel_err_vec(&g, &g_ref, g_ref.amax());
+    let e = rel_err_vec(&g, &g_ref, g_ref.amax().max(g_floor(sub)));
     prop_assert!(e <= AGREE, "G vs RNEA: relative {e:e}");
     let c_ref = r.coriolis_matrix(&mut d, &c.state, &c.v);
     let e = rel_err_mat(&cc, &c_ref, c_ref.amax().max(c_floor(sub, c)));
@@ -150,10 +167,11 @@ pub fn check_vectors(sub: &Subject, c: &Case) -> Result<(), TestCaseError> {
     let e = rel_err_vec(&sub.momentum(s, v), &(&m * v), (m.abs() * v.abs()).amax());
     prop_assert!(e <= 1e-12, "momentum vs M v: relative {e:e}");
     let ct = cc.transpose();
-    let scale = (ct.abs() * v.abs() + g.abs()).amax();
+    let force_floor = (c_floor(sub, c) * v.amax()).max(g_floor(sub));
+    let scale = (ct.abs() * v.abs() + g.abs()).amax().max(force_floor);
     let e = rel_err_vec(&sub.observer_vector(s, v), &(&ct * v - &g), scale);
     prop_assert!(e <= 1e-12, "observer_vector vs Cᵀv − G: relative {e:e}");
-    let scale = (cc.abs() * v.abs() + g.abs()).amax();
+    let scale = (cc.abs() * v.abs() + g.abs()).amax().max(force_floor);
     let e = rel_err_vec(&sub.bias(s, v), &(&cc * v + &g), scale);
     prop_assert!(e <= 1e-12, "bias vs C v + G: relative {e:e}");
     Ok(())
