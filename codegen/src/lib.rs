@@ -1,27 +1,35 @@
 //! Build-time generator: a rigid-body model file in, checked and optimized Rust dynamics out.
 //!
 //! Pipeline (one module per stage): [`model`] parse and validate → [`tree`] kinematic tree →
-//! [`expr`] expression DAG ← [`trace`] symbolic trace of DESIGN §4 → [`check`] identities at
-//! random states → [`optimize`] algebraic factoring (verified) and dead-code removal →
-//! [`emit`] Rust source.
+//! [`expr`] expression DAG ← [`recursive`] the recursive algorithms traced on symbolic scalars
+//! (one module each: [`spatial`] helpers, [`kinematics`], [`crba`], [`rnea`], [`coriolis`],
+//! [`momentum`]) → [`check`] identities at random states, and agreement with the independent
+//! [`trace`] of DESIGN §4's per-body sums → [`optimize`] algebraic factoring (verified) and
+//! dead-code removal → [`emit`] Rust source.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 // `!(x <= tol)` is deliberate: it also rejects NaN. Index loops mirror the matrix formulas.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod check;
+pub mod coriolis;
+pub mod crba;
 pub mod emit;
 pub mod expr;
+pub mod kinematics;
 /// The model file (schema, parse, validate) lives in its own crate, `model`; re-exported so that
 /// `codegen::model::Model` keeps working.
 pub use model;
+pub mod momentum;
 pub mod optimize;
+pub mod recursive;
+pub mod rnea;
+pub mod spatial;
 pub mod trace;
 pub mod tree;
 
 use serde::Serialize;
 use std::fmt;
-use std::time::Instant;
 
 /// Version of the generator, written into every generated file.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -77,16 +85,10 @@ pub struct Report {
     pub ops_observer: usize,
     /// adds + muls + negs of the fused `momentum_observer_vector`.
     pub ops_observer_fused: usize,
-    /// Wall time of the whole generation (ms).
-    pub generation_ms: f64,
-    /// Wall time of tracing (ms).
-    pub trace_ms: f64,
-    /// Wall time of the identity checks (ms).
-    pub check_ms: f64,
-    /// Wall time of scheduling, emission, parsing and formatting (ms).
-    pub emit_ms: f64,
     /// Worst residuals of the identity checks.
     pub check: check::Residuals,
+    /// Agreement of the emitted (recursive) trace with the independent §4 trace.
+    pub cross_check: check::CrossCheck,
     /// Warnings from model validation.
     pub warnings: Vec<String>,
 }
@@ -167,42 +169,127 @@ const OUTPUTS: [&[bool]; 8] = [
     &[false, false],
 ];
 
+/// Largest model the generator accepts (bodies, root included). Emitted code is straight-line,
+/// and M and C have O(N²) entries each. Measured on a floating chain (2-core machine): 64
+/// bodies generate in about 5 s with 1.0 GB of memory (16 MB of source); 100 bodies took 19 s
+/// and 2.2 GB. Larger trees are refused at once, before any work.
+pub const MAX_BODIES: usize = 64;
+
+/// Largest model cross-checked against the §4 trace at build time (its cost grows as N³);
+/// larger models are checked by the identities alone, and the report says so.
+pub const CROSS_CHECK_MAX_BODIES: usize = 24;
+
+/// Largest model for which the alternative forms of G ([`recursive::Alternative`]) are
+/// optimized too (it doubles the optimizer's time on the fused functions).
+pub const ALTERNATIVES_MAX_BODIES: usize = 16;
+
+/// From this many bodies on, `coriolis_matrix` returns the C of the fused
+/// `mass_coriolis_gravity` instead of carrying a second copy of the O(N²) Coriolis code: a
+/// quarter less code to compile (N = 32: C is about 80 % of the fused function's operations),
+/// for about a quarter more work per separate `coriolis_matrix` call. The report then gives
+/// `coriolis_matrix` the fused function's counts.
+pub const SHARED_CORIOLIS_MIN_BODIES: usize = 24;
+
+/// The factoring variant of [`optimize::rewrite`] used alone above
+/// [`ALTERNATIVES_MAX_BODIES`] (on a 32-body chain it gives the same op count as trying both
+/// variants, in about 60 % of the time).
+pub const VARIANT_LARGE: u8 = 0;
+
 /// Traces, checks and emits one validated model.
 pub fn generate(model: &model::Model) -> Result<Generated, Error> {
-    let t0 = Instant::now();
-    let mut traced = trace::trace(model);
+    if model.bodies.len() > MAX_BODIES {
+        return Err(Error::Emit(format!(
+            "model '{}': {} bodies exceed the generator's limit of {MAX_BODIES} bodies \
+             (straight-line code for M and C grows as N²; see codegen::MAX_BODIES)",
+            model.name,
+            model.bodies.len()
+        )));
+    }
+    let (mut traced, alt) = recursive::trace(model);
     let dag_nodes = traced.arena.len();
-    let trace_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let t1 = Instant::now();
     let residuals = check::check(&model.name, &traced, check::DEFAULT_STATES, CHECK_SEED)
         .map_err(Error::Check)?;
-    let check_ms = t1.elapsed().as_secs_f64() * 1e3;
-    let t2 = Instant::now();
+    // Alternatives are tried only on small models (each doubles the optimizer's work).
+    let try_alternatives = model.bodies.len() <= ALTERNATIVES_MAX_BODIES;
+    // The alternative forms of the vectors with G must have the same values.
+    let mut alt_traced = traced.clone();
+    alt_traced.gravity.clone_from(&alt.gravity);
+    alt_traced.observer_vector.clone_from(&alt.observer_vector);
+    alt_traced.bias.clone_from(&alt.bias);
+    if try_alternatives {
+        check::agree(
+            &model.name,
+            &alt_traced,
+            &traced,
+            check::CROSS_CHECK_STATES,
+            CHECK_SEED,
+        )
+        .map_err(Error::Check)?;
+    }
+    drop(alt_traced);
+    let cross_check = if model.bodies.len() <= CROSS_CHECK_MAX_BODIES {
+        let reference = trace::trace(model);
+        check::agree(
+            &model.name,
+            &traced,
+            &reference,
+            check::CROSS_CHECK_STATES,
+            CHECK_SEED,
+        )
+        .map_err(Error::Check)?
+    } else {
+        check::CrossCheck::skipped(model.bodies.len(), CROSS_CHECK_MAX_BODIES)
+    };
     let flat = |m: &Vec<Vec<expr::Id>>| -> Vec<expr::Id> { m.iter().flatten().copied().collect() };
-    let mcg: Vec<expr::Id> = flat(&traced.mass)
-        .into_iter()
-        .chain(flat(&traced.coriolis))
-        .chain(traced.gravity.iter().copied())
-        .collect();
-    let po: Vec<expr::Id> = traced
-        .momentum
-        .iter()
-        .chain(&traced.observer_vector)
-        .copied()
-        .collect();
-    let roots: [Vec<expr::Id>; 8] = [
-        flat(&traced.mass),
-        flat(&traced.coriolis),
-        traced.gravity.clone(),
-        traced.momentum.clone(),
-        traced.observer_vector.clone(),
-        traced.bias.clone(),
-        mcg,
-        po,
+    let cat = |parts: &[&[expr::Id]]| -> Vec<expr::Id> { parts.concat() };
+    let (m, c) = (flat(&traced.mass), flat(&traced.coriolis));
+    // Candidate roots of each function (every candidate computes the same values).
+    let candidates: [Vec<Vec<expr::Id>>; 8] = [
+        vec![m.clone()],
+        vec![c.clone()],
+        vec![traced.gravity.clone(), alt.gravity.clone()],
+        vec![traced.momentum.clone()],
+        vec![traced.observer_vector.clone(), alt.observer_vector.clone()],
+        vec![traced.bias.clone(), alt.bias.clone()],
+        vec![
+            cat(&[&m, &c, &traced.gravity]),
+            cat(&[&m, &c, &alt.gravity]),
+        ],
+        vec![
+            cat(&[&traced.momentum, &traced.observer_vector]),
+            cat(&[&traced.momentum, &alt.observer_vector]),
+        ],
     ];
-    let mut programs: Vec<optimize::Program> = Vec::with_capacity(roots.len());
-    for r in &roots {
-        programs.push(optimize::optimize(&mut traced.arena, r, CHECK_SEED).map_err(Error::Emit)?);
+    let share_coriolis = model.bodies.len() >= SHARED_CORIOLIS_MIN_BODIES;
+    // Large models try one factoring variant only (the optimizer's time is most of theirs).
+    let variants: &[u8] = if try_alternatives {
+        &[0, 2]
+    } else {
+        &[VARIANT_LARGE]
+    };
+    let mut programs: Vec<optimize::Program> = Vec::with_capacity(candidates.len());
+    for (k, cands) in candidates.iter().enumerate() {
+        if k == 1 && share_coriolis {
+            // Placeholder, replaced by the fused program below (never emitted).
+            programs.push(optimize::schedule(&traced.arena, &[]));
+            continue;
+        }
+        let mut best: Option<optimize::Program> = None;
+        let n = if try_alternatives { cands.len() } else { 1 };
+        for r in &cands[..n] {
+            let p = optimize::optimize_with(&mut traced.arena, r, CHECK_SEED, variants)
+                .map_err(Error::Emit)?;
+            if best
+                .as_ref()
+                .is_none_or(|b| p.counts.total() < b.counts.total())
+            {
+                best = Some(p);
+            }
+        }
+        programs.extend(best);
+    }
+    if share_coriolis {
+        programs[1] = programs[6].clone();
     }
     let specs: Vec<emit::FunctionSpec<'_>> = FUNCTIONS
         .iter()
@@ -214,10 +301,10 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             program,
             outputs: OUTPUTS[k],
             takes_v: k == 1 || k >= 3,
+            delegate: (k == 1 && share_coriolis).then_some(("mass_coriolis_gravity", 1)),
         })
         .collect();
     let source = emit::emit_module(model, &traced, &specs, VERSION).map_err(Error::Emit)?;
-    let emit_ms = t2.elapsed().as_secs_f64() * 1e3;
     let functions: Vec<FunctionReport> = specs
         .iter()
         .map(|s| FunctionReport {
@@ -245,11 +332,8 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             ops_mcg_fused,
             ops_observer,
             ops_observer_fused,
-            generation_ms: t0.elapsed().as_secs_f64() * 1e3,
-            trace_ms,
-            check_ms,
-            emit_ms,
             check: residuals,
+            cross_check,
             warnings: model.warnings.clone(),
         },
     })

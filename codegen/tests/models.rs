@@ -8,21 +8,48 @@ fn models_dir() -> PathBuf {
 
 #[test]
 fn shipped_models_generate_and_check() {
-    for name in ["aerobat", "double_pendulum", "rigid_body", "chain12"] {
+    let mut names: Vec<String> = std::fs::read_dir(models_dir())
+        .expect("models/")
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            if p.extension()? != "json" {
+                return None;
+            }
+            Some(p.file_stem()?.to_string_lossy().into_owned())
+        })
+        .collect();
+    names.sort();
+    for required in [
+        "aerobat",
+        "double_pendulum",
+        "rigid_body",
+        "chain12",
+        "pendulum",
+        "welded",
+    ] {
+        assert!(
+            names.iter().any(|n| n == required),
+            "models/{required}.json missing"
+        );
+    }
+    for name in &names {
         let path = models_dir().join(format!("{name}.json"));
+        let t0 = std::time::Instant::now();
         let g = codegen::generate_file(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
         let r = &g.report;
         eprintln!(
-            "{name}: dag {} nodes, M+C+G {} ops, momentum+observer {} ops, {:.0} ms (trace {:.0}, check {:.0}, emit {:.0}); residual Ṁ=C+Cᵀ {:.1e}",
+            "{name}: dag {} nodes, M+C+G {} ops (fused {}), momentum+observer {} ops (fused {}), {:.0} ms; residual Ṁ=C+Cᵀ {:.1e}; vs §4 trace {:.1e}",
             r.dag_nodes,
             r.ops_mcg,
+            r.ops_mcg_fused,
             r.ops_observer,
-            r.generation_ms,
-            r.trace_ms,
-            r.check_ms,
-            r.emit_ms,
-            r.check.mdot_c_ct
+            r.ops_observer_fused,
+            t0.elapsed().as_secs_f64() * 1e3,
+            r.check.mdot_c_ct,
+            r.cross_check.max_relative
         );
+        assert_eq!(r.cross_check.against, "section4_trace", "{name}");
+        assert!(r.cross_check.max_relative <= codegen::check::CROSS_CHECK_TOLERANCE);
         for f in &r.functions {
             eprintln!("    {:<16} {:?} lets {}", f.name, f.ops, f.lets);
         }
@@ -30,4 +57,70 @@ fn shipped_models_generate_and_check() {
         assert!(g.source.contains(&format!("from model '{name}'")));
         syn::parse_file(&g.source).expect("emitted source parses");
     }
+}
+
+/// A floating chain of `n` bodies as model-file JSON.
+fn chain_json(n: usize) -> String {
+    let axes = ["[0, 1, 0]", "[1, 0, 0]", "[0, 0, 1]"];
+    let mut bodies = vec![
+        r#"{"name": "base", "mass": 0.5, "com": [0, 0, 0], "inertia": [0.002, 0.003, 0.004]}"#
+            .to_string(),
+    ];
+    let mut coords = Vec::new();
+    for k in 1..n {
+        let parent = if k == 1 {
+            "base".to_string()
+        } else {
+            format!("link{}", k - 1)
+        };
+        coords.push(format!("\"j{k}\""));
+        bodies.push(format!(
+            r#"{{"name": "link{k}", "parent": "{parent}", "origin": [0.1, 0, 0], "joints": [{{"name": "j{k}", "axis": {}}}], "mass": 0.1, "com": [0.05, 0, 0], "inertia": [0.0002, 0.0006, 0.0006]}}"#,
+            axes[(k - 1) % 3]
+        ));
+    }
+    format!(
+        r#"{{"name": "chain", "gravity": 9.81, "base": "floating", "coordinates": [{}], "bodies": [{}]}}"#,
+        coords.join(", "),
+        bodies.join(", ")
+    )
+}
+
+#[test]
+fn oversized_model_is_refused_at_once_naming_the_limit() {
+    let m = codegen::model::parse(&chain_json(200), "<chain200>").expect("valid model");
+    let t = std::time::Instant::now();
+    let e = codegen::generate(&m).expect_err("200 bodies exceed the limit");
+    assert!(t.elapsed().as_secs_f64() < 1.0, "refused at once");
+    let text = e.to_string();
+    assert!(
+        text.contains(&codegen::MAX_BODIES.to_string()) && text.contains("200 bodies"),
+        "{text}"
+    );
+}
+
+#[test]
+fn large_model_shares_the_coriolis_code_and_is_cross_checked() {
+    let n = codegen::SHARED_CORIOLIS_MIN_BODIES;
+    let m = codegen::model::parse(&chain_json(n), "<chain>").expect("valid model");
+    let g = codegen::generate(&m).expect("generates");
+    assert!(g.source.contains("mass_coriolis_gravity(q, v).1"));
+    syn::parse_file(&g.source).expect("emitted source parses");
+    let r = &g.report;
+    assert_eq!(r.cross_check.against, "section4_trace");
+    assert!(r.cross_check.max_relative <= codegen::check::CROSS_CHECK_TOLERANCE);
+}
+
+/// Generation is byte-reproducible: the same model gives the same source and the same report
+/// (which carries no wall-clock times).
+#[test]
+fn generation_is_byte_reproducible() {
+    let path = models_dir().join("aerobat.json");
+    let a = codegen::generate_file(&path).expect("generates");
+    let b = codegen::generate_file(&path).expect("generates");
+    assert_eq!(a.source, b.source);
+    let ja = serde_json::to_string_pretty(&a.report).expect("json");
+    let jb = serde_json::to_string_pretty(&b.report).expect("json");
+    assert_eq!(ja, jb);
+    assert!(!ja.contains("_ms"), "no timings in the report");
 }

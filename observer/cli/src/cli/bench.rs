@@ -23,12 +23,18 @@ pub struct Args {
     /// Target duration of one batch, in milliseconds.
     #[arg(long, default_value_t = 0.1)]
     pub batch_ms: f64,
+    /// Cold states: cycle through 4,096 varying input states (about 1 MB of typed inputs, more
+    /// than the L1 and L2 data caches) instead of 64, as a caller stepping through a log does.
+    #[arg(long)]
+    pub cold: bool,
 }
 
 /// Longest `--batch-ms`: one second per batch (501 batches × every benchmark is then hours).
 pub const MAX_BATCH_MS: f64 = 1000.0;
 /// Most `--batches`.
 pub const MAX_BATCHES: usize = 100_001;
+/// Input states of `--cold`.
+pub const COLD_POOL: usize = 4096;
 
 /// Runs `aerobat bench`.
 pub fn run(args: Args) -> CliResult {
@@ -70,6 +76,11 @@ pub fn run(args: Args) -> CliResult {
     let opts = Options {
         batches: args.batches,
         batch_seconds: args.batch_ms * 1e-3,
+        pool: if args.cold {
+            COLD_POOL
+        } else {
+            Options::default().pool
+        },
         ..Options::default()
     };
     let report = bench::run(entry, &model, &opts)?;

@@ -1,0 +1,214 @@
+//! Recursive Newton–Euler (RNEA) for the bias forces C v + G and for G, traced on symbolic
+//! scalars.
+//!
+//! Forward pass: the velocity-product acceleration of each body, `a_b = a_parent + Σ Ṡ_j v'_j`
+//! over its own columns, starting from the root's `a_0 = (0, g γ − ω_B × u)`: gravity as an
+//! upward acceleration of the root (γ = R_Bᵀ e3, the world's up in root axes), and
+//! `−ω_B × u`, which makes the primed-velocity RNEA return the bias of the true velocities
+//! (`u̇ = R_Bᵀ p̈_B − ω_B × u`, so p̈_B = 0 and ω̇_B = 0 give that root acceleration; see
+//! [`crate::recursive`] for the frame change). Body forces `f_b = I_b a_b + V_b ×* I_b V_b`
+//! are summed from the leaves to the root, and `τ'_j = S_jᵀ f_b(j)`.
+//!
+//! G alone needs no recursion over accelerations: with the subtree's mass m_b and first
+//! moment `(m c)_b`, `G'_j = S_jᵀ (g (m c)_b × γ, g m_b γ) = g a_j · (((m c)_b − m_b o_j) × γ)`
+//! for a revolute column S_j = (a_j, o_j × a_j): O(N) operations.
+
+use crate::expr::{Arena, Id};
+use crate::kinematics::{BodyFrames, Kinematics};
+use crate::model::Model;
+use crate::spatial::{self as sp, Inertia, Sv, V3};
+
+/// G' (primed rows; the base's u rows are g m γ).
+pub fn gravity(
+    model: &Model,
+    a: &mut Arena,
+    k: &Kinematics,
+    bf: &BodyFrames,
+    gamma: V3,
+    g: f64,
+) -> Vec<Id> {
+    let nb = model.bodies.len();
+    let mut mc: Vec<V3> = (0..nb)
+        .map(|f| sp::scale3(a, bf.mass[f], bf.com[f]))
+        .collect();
+    let mut mass: Vec<f64> = model.bodies.iter().map(|b| b.mass).collect();
+    for f in (0..nb).rev() {
+        for &ch in &k.children[f] {
+            mc[f] = sp::add3(a, mc[f], mc[ch]);
+            mass[f] += mass[ch];
+        }
+    }
+    let gk = a.constant(g);
+    (0..k.col.len())
+        .map(|j| {
+            let b = k.col_body[j];
+            let s = k.col[j];
+            // A pure translation column (0, e): g m γ · e.
+            if s.top == sp::Z3 {
+                let mg = a.constant(mass[b] * g);
+                let d = sp::dot3(a, s.bottom, gamma);
+                return a.mul(mg, d);
+            }
+            // Lever from the joint's line: (m c)_b − m_b o, with o on the axis. A column
+            // (a, b) has b = o × a, so any o on the line works; the body origin is the one
+            // kinematics used.
+            let o = k.origin[b];
+            let mb = a.constant(mass[b]);
+            let mo = sp::scale3(a, mb, o);
+            let d = sp::sub3(a, mc[b], mo);
+            let t = sp::cross(a, d, gamma);
+            let x = sp::dot3(a, s.top, t);
+            a.mul(gk, x)
+        })
+        .collect()
+}
+
+/// Spatial momentum I V of every body.
+pub fn body_momenta(a: &mut Arena, k: &Kinematics, inertia: &[Inertia]) -> Vec<Sv> {
+    (0..inertia.len())
+        .map(|f| sp::inertia_mul(a, &inertia[f], k.vel[f]))
+        .collect()
+}
+
+/// Spatial momentum of every body from its own frame: `p = m (v + ω × c)`,
+/// `L = R (I_body ω_local) + c × p`, so the body's inertia is never rotated.
+pub fn body_momenta_local(
+    model: &Model,
+    a: &mut Arena,
+    k: &Kinematics,
+    bf: &BodyFrames,
+) -> Vec<Sv> {
+    (0..model.bodies.len())
+        .map(|f| {
+            let w = k.vel[f].top;
+            let c = bf.com[f];
+            let wxc = sp::cross(a, w, c);
+            let cdot = sp::add3(a, k.vel[f].bottom, wxc);
+            let p = sp::scale3(a, bf.mass[f], cdot);
+            let il = sp::nmv(a, &model.bodies[f].inertia, k.omega_local[f]);
+            let lw = sp::mv(a, &k.rot[f], il);
+            let cxp = sp::cross(a, c, p);
+            Sv {
+                top: sp::add3(a, lw, cxp),
+                bottom: p,
+            }
+        })
+        .collect()
+}
+
+/// RNEA with zero joint accelerations from the root acceleration `a0`: S_jᵀ f_b(j) per column.
+pub fn bias(
+    model: &Model,
+    a: &mut Arena,
+    k: &Kinematics,
+    inertia: &[Inertia],
+    momenta: &[Sv],
+    a0: Sv,
+) -> Vec<Id> {
+    let nb = model.bodies.len();
+    let mut acc: Vec<Sv> = Vec::with_capacity(nb);
+    let mut force: Vec<Sv> = Vec::with_capacity(nb);
+    for f in 0..nb {
+        let mut x = match model.bodies[f].parent {
+            Some(p) => acc[p],
+            None => a0,
+        };
+        for &c in &k.support[f] {
+            if k.col_body[c] == f && model.bodies[f].parent.is_some() {
+                let t = sp::sscale(a, k.vp[c], k.col_dot[c]);
+                x = sp::sadd(a, x, t);
+            }
+        }
+        acc.push(x);
+        let ia = sp::inertia_mul(a, &inertia[f], x);
+        let vxh = sp::cross_force(a, k.vel[f], momenta[f]);
+        force.push(sp::sadd(a, ia, vxh));
+    }
+    for f in (0..nb).rev() {
+        for &ch in &k.children[f] {
+            force[f] = sp::sadd(a, force[f], force[ch]);
+        }
+    }
+    (0..k.col.len())
+        .map(|j| sp::sdot(a, k.col[j], force[k.col_body[j]]))
+        .collect()
+}
+
+/// G' by the same identity in each joint's own frame, where the joint axis is a constant:
+/// `G'_j = (g γ_j) · (a_j × d_j)`, with γ_j the world's up and d_j the subtree's first mass
+/// moment about the joint's origin, both in the frame just after joint j. γ is carried down
+/// the chain and d up it by one elementary rotation per joint, so a principal axis costs a
+/// few operations per joint. The floating base's rows are `(m c)_tree × g γ` (angular) and
+/// `g m γ` (linear, replaced by `g m e3` in the world frame).
+pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g: f64) -> Vec<Id> {
+    let nb = model.bodies.len();
+    let base = if floating { 6 } else { 0 };
+    let nv = model.nv();
+    let mut out = vec![crate::expr::ZERO; nv];
+    let theta0 = if floating { 12 } else { 0 };
+    let trig = |a: &mut Arena, c: usize| {
+        let v = a.var_id((theta0 + c) as u32);
+        (a.sin(v), a.cos(v))
+    };
+    let gk = a.constant(g);
+    let gg = sp::scale3(a, gk, gamma);
+    // Forward: g γ in each body frame, and after each joint.
+    let mut gamma_body: Vec<V3> = Vec::with_capacity(nb);
+    let mut gamma_joint: Vec<Vec<V3>> = Vec::with_capacity(nb);
+    let mut rots: Vec<Vec<sp::M3>> = Vec::with_capacity(nb);
+    for body in &model.bodies {
+        let mut x = match body.parent {
+            Some(p) => gamma_body[p],
+            None => gg,
+        };
+        let mut gj = Vec::new();
+        let mut rs = Vec::new();
+        for jt in &body.joints {
+            let (s, c) = trig(a, jt.coordinate);
+            let e = sp::rot(a, jt.axis, s, c);
+            x = sp::mtv(a, &e, x);
+            gj.push(x);
+            rs.push(e);
+        }
+        gamma_body.push(x);
+        gamma_joint.push(gj);
+        rots.push(rs);
+    }
+    // Backward: first moment of each subtree about its body origin, in its body frame.
+    let mut mass: Vec<f64> = model.bodies.iter().map(|b| b.mass).collect();
+    let mut d: Vec<V3> = model
+        .bodies
+        .iter()
+        .map(|b| {
+            let mc = [b.mass * b.com[0], b.mass * b.com[1], b.mass * b.com[2]];
+            sp::const3(a, mc)
+        })
+        .collect();
+    for f in (0..nb).rev() {
+        let body = &model.bodies[f];
+        let mut x = d[f];
+        for (k, jt) in body.joints.iter().enumerate().rev() {
+            let ax = sp::const3(a, jt.axis);
+            let axd = sp::cross(a, ax, x);
+            out[base + jt.coordinate] = sp::dot3(a, gamma_joint[f][k], axd);
+            x = sp::mv(a, &rots[f][k], x);
+        }
+        if let Some(p) = body.parent {
+            // Moment about the parent's origin: add m_subtree · origin.
+            let o = body.origin;
+            let mo = sp::const3(a, [mass[f] * o[0], mass[f] * o[1], mass[f] * o[2]]);
+            let moved = sp::add3(a, x, mo);
+            d[p] = sp::add3(a, d[p], moved);
+            mass[p] += mass[f];
+        }
+    }
+    if floating {
+        let t = sp::cross(a, d[0], gg);
+        out[..3].copy_from_slice(&t);
+        let mg = a.constant(mass[0] * g);
+        for i in 0..3 {
+            out[3 + i] = a.mul(mg, gamma[i]);
+        }
+    }
+    out
+}
