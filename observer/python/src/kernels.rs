@@ -1,0 +1,244 @@
+//! The compiled dynamics over flat, validated batches of states (no Python here).
+//!
+//! Each model's typed module (`generated::NAME`) is wrapped in [`Typed`], whose batch loop is
+//! monomorphized per model: one dynamic call per batch, not per state. Inputs and outputs are
+//! C-order (row-major) buffers, the layout numpy gives and expects.
+
+use core::marker::PhantomData;
+use generated::{Dynamics, FixedConfig, FloatingConfig};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// One of the compiled functions of a model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Function {
+    /// M(q): one `(nv, nv)` output.
+    MassMatrix,
+    /// C(q, v): one `(nv, nv)` output.
+    CoriolisMatrix,
+    /// G(q): one `(nv,)` output.
+    Gravity,
+    /// M(q) v: one `(nv,)` output.
+    Momentum,
+    /// Cᵀ(q, v) v − G(q): one `(nv,)` output.
+    ObserverVector,
+    /// C(q, v) v + G(q): one `(nv,)` output.
+    Bias,
+    /// `(M, C, G)` in one fused pass: three outputs.
+    MassCoriolisGravity,
+}
+
+impl Function {
+    /// The Python method name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Function::MassMatrix => "mass_matrix",
+            Function::CoriolisMatrix => "coriolis_matrix",
+            Function::Gravity => "gravity",
+            Function::Momentum => "momentum",
+            Function::ObserverVector => "observer_vector",
+            Function::Bias => "bias",
+            Function::MassCoriolisGravity => "mass_coriolis_gravity",
+        }
+    }
+
+    /// Whether the function takes the velocity v.
+    pub fn needs_velocity(self) -> bool {
+        !matches!(self, Function::MassMatrix | Function::Gravity)
+    }
+
+    /// Per-state output shapes: `true` for an `(nv, nv)` matrix, `false` for an `(nv,)` vector.
+    pub fn outputs(self) -> &'static [bool] {
+        match self {
+            Function::MassMatrix | Function::CoriolisMatrix => &[true],
+            Function::MassCoriolisGravity => &[true, true, false],
+            _ => &[false],
+        }
+    }
+}
+
+/// A batch of `n` states in C order: `rotation` holds `9 n` values (R_B row-major per state),
+/// `position` `3 n`, `theta` `nj n`, `velocity` `nv n` (or nothing for a function without v).
+/// A fixed-base model has empty `rotation` and `position`.
+#[derive(Clone, Copy, Debug)]
+pub struct Batch<'a> {
+    /// Number of states.
+    pub n: usize,
+    /// R_B of each state, row-major (floating base only).
+    pub rotation: &'a [f64],
+    /// p_B of each state (floating base only).
+    pub position: &'a [f64],
+    /// θ of each state.
+    pub theta: &'a [f64],
+    /// v of each state (empty when the function takes none).
+    pub velocity: &'a [f64],
+}
+
+/// A model's compiled functions over batches.
+pub trait Kernels {
+    /// Evaluates `f` on every state of `batch`, writing output k of state i at
+    /// `outs[k][i * size_k..]` (row-major). Returns false, having written nothing, when a
+    /// buffer has the wrong length; it never panics.
+    fn eval(&self, f: Function, batch: &Batch<'_>, outs: &mut [&mut [f64]]) -> bool;
+
+    /// Benchmark support: the same states as `batch` built into typed configurations, then
+    /// `reps` timed runs of the plain Rust loop `states.iter().map(mass_coriolis_gravity)
+    /// .collect::<Vec<_>>()`; returns each run's seconds. None on a malformed batch.
+    fn time_rust_loop(&self, batch: &Batch<'_>, reps: usize) -> Option<Vec<f64>>;
+}
+
+/// Builds a typed configuration from one state's slices.
+pub trait FromState: Sized + Copy {
+    /// The configuration of state `i` of `batch`; None when a slice is too short.
+    fn from_state(batch: &Batch<'_>, i: usize) -> Option<Self>;
+}
+
+fn chunk<const N: usize>(all: &[f64], i: usize) -> Option<[f64; N]> {
+    all.get(i * N..(i + 1) * N)?.try_into().ok()
+}
+
+impl<const NJ: usize> FromState for FloatingConfig<NJ> {
+    fn from_state(batch: &Batch<'_>, i: usize) -> Option<Self> {
+        let r: [f64; 9] = chunk(batch.rotation, i)?;
+        let p: [f64; 3] = chunk(batch.position, i)?;
+        let theta: [f64; NJ] = chunk(batch.theta, i)?;
+        Some(FloatingConfig {
+            rotation: Matrix3::from_row_slice(&r),
+            position: Vector3::from(p),
+            joints: SVector::from(theta),
+        })
+    }
+}
+
+impl<const NJ: usize> FromState for FixedConfig<NJ> {
+    fn from_state(batch: &Batch<'_>, i: usize) -> Option<Self> {
+        let theta: [f64; NJ] = chunk(batch.theta, i)?;
+        Some(FixedConfig {
+            joints: SVector::from(theta),
+        })
+    }
+}
+
+/// The typed kernels of one compiled model `D` with `NJ` joints and `NV` velocities.
+pub struct Typed<D, const NJ: usize, const NV: usize>(pub PhantomData<D>);
+
+/// Writes a matrix row-major (C order).
+#[inline(always)]
+fn put_matrix<const N: usize>(m: &SMatrix<f64, N, N>, out: &mut [f64]) {
+    // nalgebra is column-major: the transpose's column-major storage is m's row-major one.
+    out.copy_from_slice(m.transpose().as_slice());
+}
+
+impl<D, const NJ: usize, const NV: usize> Typed<D, NJ, NV>
+where
+    D: Dynamics<NV>,
+    D::Config: FromState,
+{
+    fn sizes_ok(f: Function, batch: &Batch<'_>, outs: &[&mut [f64]]) -> bool {
+        let n = batch.n;
+        let floating = D::FLOATING;
+        let inputs = batch.theta.len() == n * NJ
+            && batch.rotation.len() == if floating { 9 * n } else { 0 }
+            && batch.position.len() == if floating { 3 * n } else { 0 }
+            && batch.velocity.len() == if f.needs_velocity() { NV * n } else { 0 };
+        let shapes = f.outputs();
+        inputs
+            && outs.len() == shapes.len()
+            && outs
+                .iter()
+                .zip(shapes)
+                .all(|(o, &matrix)| o.len() == n * if matrix { NV * NV } else { NV })
+    }
+
+    /// Runs `body(config, v, i)` for every state (v is zero when the function takes none).
+    #[inline(always)]
+    fn each(batch: &Batch<'_>, mut body: impl FnMut(&D::Config, &SVector<f64, NV>, usize)) -> bool {
+        let zero = SVector::<f64, NV>::zeros();
+        for i in 0..batch.n {
+            let Some(q) = D::Config::from_state(batch, i) else {
+                return false;
+            };
+            let v = if batch.velocity.is_empty() {
+                zero
+            } else {
+                match chunk::<NV>(batch.velocity, i) {
+                    Some(v) => SVector::from(v),
+                    None => return false,
+                }
+            };
+            body(&q, &v, i);
+        }
+        true
+    }
+}
+
+impl<D, const NJ: usize, const NV: usize> Kernels for Typed<D, NJ, NV>
+where
+    D: Dynamics<NV>,
+    D::Config: FromState,
+{
+    fn eval(&self, f: Function, batch: &Batch<'_>, outs: &mut [&mut [f64]]) -> bool {
+        if !Self::sizes_ok(f, batch, outs) {
+            return false;
+        }
+        const fn m(i: usize, nv: usize) -> core::ops::Range<usize> {
+            i * nv * nv..(i + 1) * nv * nv
+        }
+        const fn g(i: usize, nv: usize) -> core::ops::Range<usize> {
+            i * nv..(i + 1) * nv
+        }
+        match (f, outs) {
+            (Function::MassMatrix, [a]) => {
+                Self::each(batch, |q, _, i| put_matrix(&D::mass_matrix(q), &mut a[m(i, NV)]))
+            }
+            (Function::CoriolisMatrix, [a]) => Self::each(batch, |q, v, i| {
+                put_matrix(&D::coriolis_matrix(q, v), &mut a[m(i, NV)])
+            }),
+            (Function::Gravity, [a]) => Self::each(batch, |q, _, i| {
+                a[g(i, NV)].copy_from_slice(D::gravity(q).as_slice())
+            }),
+            (Function::Momentum, [a]) => Self::each(batch, |q, v, i| {
+                a[g(i, NV)].copy_from_slice(D::momentum(q, v).as_slice())
+            }),
+            (Function::ObserverVector, [a]) => Self::each(batch, |q, v, i| {
+                a[g(i, NV)].copy_from_slice(D::observer_vector(q, v).as_slice())
+            }),
+            (Function::Bias, [a]) => Self::each(batch, |q, v, i| {
+                a[g(i, NV)].copy_from_slice(D::bias(q, v).as_slice())
+            }),
+            (Function::MassCoriolisGravity, [a, b, c]) => Self::each(batch, |q, v, i| {
+                let (mm, cc, gg) = D::mass_coriolis_gravity(q, v);
+                put_matrix(&mm, &mut a[m(i, NV)]);
+                put_matrix(&cc, &mut b[m(i, NV)]);
+                c[g(i, NV)].copy_from_slice(gg.as_slice());
+            }),
+            _ => false,
+        }
+    }
+
+    fn time_rust_loop(&self, batch: &Batch<'_>, reps: usize) -> Option<Vec<f64>> {
+        let mut states = Vec::with_capacity(batch.n);
+        let ok = Self::each(batch, |q, v, _| states.push((*q, *v)));
+        if !ok || batch.velocity.len() != batch.n * NV {
+            return None;
+        }
+        let mut times = Vec::with_capacity(reps);
+        for _ in 0..reps {
+            let start = std::time::Instant::now();
+            let out: Vec<_> = states
+                .iter()
+                .map(|(q, v)| D::mass_coriolis_gravity(q, v))
+                .collect();
+            times.push(start.elapsed().as_secs_f64());
+            // Keeps the results alive (and computed) past the timing.
+            std::hint::black_box(&out);
+        }
+        Some(times)
+    }
+}
+
+include!(concat!(env!("OUT_DIR"), "/typed.rs"));
+
+/// The typed kernels of compiled model `name`, if there is one.
+pub fn kernels(name: &str) -> Option<&'static (dyn Kernels + Sync)> {
+    typed(name)
+}

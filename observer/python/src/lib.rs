@@ -1,0 +1,492 @@
+//! `aerobat`, the Python package: the compiled dynamics, the momentum observer, the log reader
+//! and the MLP regression on numpy arrays.
+//!
+//! Layers: [`kernels`] (typed compiled code over flat batches), [`check`] (validation with the
+//! CLI's messages), [`bridge`] (every use of the `observer` crate) and this file, the only one
+//! that touches Python. Every bad input raises `ValueError` (a missing file
+//! `FileNotFoundError`); nothing here panics on user input.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod bridge;
+pub mod check;
+pub mod kernels;
+
+use check::{Input, Shape};
+use kernels::{Batch, Function, Kernels};
+use numpy::ndarray::{Array, IxDyn};
+use numpy::{
+    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyFileNotFoundError, PyImportError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString, PyTuple};
+use std::path::PathBuf;
+
+fn value_error(msg: impl Into<String>) -> PyErr {
+    PyValueError::new_err(msg.into())
+}
+
+fn bridge_error(e: bridge::Error) -> PyErr {
+    match e {
+        bridge::Error::NotFound(m) => PyFileNotFoundError::new_err(m),
+        bridge::Error::Invalid(m) => PyValueError::new_err(m),
+    }
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
+/// Borrows `obj` as a C-contiguous, aligned float64 numpy array, or says what it is instead.
+fn float_array<'py>(obj: &Bound<'py, PyAny>, field: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    let Ok(untyped) = obj.cast::<PyUntypedArray>() else {
+        return Err(value_error(format!(
+            "field '{field}': expected a numpy float64 array, got {}",
+            type_name(obj)
+        )));
+    };
+    let Ok(typed) = obj.cast::<PyArrayDyn<f64>>() else {
+        let dtype = untyped
+            .dtype()
+            .str()
+            .map(|s| s.to_string())
+            .unwrap_or_else(|_| "?".into());
+        return Err(value_error(format!(
+            "field '{field}': expected dtype float64, got {dtype} (convert with .astype(numpy.float64))"
+        )));
+    };
+    if !untyped.is_c_contiguous() {
+        return Err(value_error(format!(
+            "field '{field}': array is not C-contiguous (pass numpy.ascontiguousarray({field}))"
+        )));
+    }
+    if !untyped.is_aligned() {
+        return Err(value_error(format!(
+            "field '{field}': array is not aligned (pass a copy: {field}.copy())"
+        )));
+    }
+    typed
+        .try_readonly()
+        .map_err(|e| value_error(format!("field '{field}': {e}")))
+}
+
+fn to_numpy<'py>(py: Python<'py>, shape: Vec<usize>, data: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+    let a = Array::from_shape_vec(IxDyn(&shape), data)
+        .map_err(|e| value_error(format!("internal error: output shape: {e}")))?;
+    Ok(a.into_pyarray(py).into_any())
+}
+
+/// A compiled model: `Model("aerobat")`. See `models()` for the names.
+///
+/// A state is `(R, p, theta, v)` for a floating base (R: (3, 3) body-to-world rotation,
+/// p: (3,) world position of the root's origin, theta: (nj,) joint angles in the order of
+/// `coordinates`, v: (nv,) = [ω_B body frame, ṗ_B world frame, θ̇]) and `(theta, v)` for a
+/// fixed base; functions of the configuration only (`mass_matrix`, `gravity`) take no v.
+/// Arrays are float64 and C-contiguous; a leading axis N makes a batch (every array then has
+/// it), evaluated with the GIL released. Results are new float64 arrays: (nv, nv) matrices
+/// and (nv,) vectors, with a leading N for a batch. Wrong shapes, dtypes, layouts, non-finite
+/// values and non-rotations raise ValueError with the message of `aerobat dynamics`.
+#[pyclass(frozen, module = "aerobat", name = "Model")]
+struct PyModel {
+    shape: Shape,
+    coordinates: &'static [&'static str],
+    kernels: &'static (dyn Kernels + Sync),
+}
+
+impl PyModel {
+    fn call<'py>(
+        &self,
+        py: Python<'py>,
+        f: Function,
+        state: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        check::count(&self.shape, f, state.len()).map_err(value_error)?;
+        let names = check::fields(&self.shape, f);
+        let mut arrays = Vec::with_capacity(names.len());
+        for (obj, name) in state.iter().zip(names) {
+            arrays.push(float_array(&obj, name)?);
+        }
+        let mut slices = Vec::with_capacity(arrays.len());
+        for (a, name) in arrays.iter().zip(names) {
+            let data = a
+                .as_slice()
+                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
+            slices.push(Input {
+                shape: a.shape(),
+                data,
+            });
+        }
+        // A batch has one more axis than a state's first array (R: 2, theta: 1).
+        let first_ndim = if names[0] == "R" { 2 } else { 1 };
+        let batched = slices.first().is_some_and(|s| s.shape.len() == first_ndim + 1);
+        let shape = self.shape;
+        let kernels = self.kernels;
+        let nv = shape.nv;
+        let sizes: Vec<usize> = f
+            .outputs()
+            .iter()
+            .map(|&m| if m { nv * nv } else { nv })
+            .collect();
+        // Validation and evaluation together, without the GIL for a batch.
+        let work = move || -> Result<(Option<usize>, Vec<Vec<f64>>), String> {
+            let (batch, n): (Batch<'_>, Option<usize>) = check::validate(&shape, f, &slices)?;
+            let mut outs: Vec<Vec<f64>> = sizes.iter().map(|s| vec![0.0; s * batch.n]).collect();
+            let mut views: Vec<&mut [f64]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
+            if !kernels.eval(f, &batch, &mut views) {
+                return Err("internal error: the kernels refused the validated sizes".into());
+            }
+            Ok((n, outs))
+        };
+        let (n, outs) = if batched {
+            py.detach(work)
+        } else {
+            work()
+        }
+        .map_err(value_error)?;
+        let mut results = Vec::with_capacity(outs.len());
+        for (data, &matrix) in outs.into_iter().zip(f.outputs()) {
+            let mut dims: Vec<usize> = n.into_iter().collect();
+            dims.extend(if matrix { vec![nv, nv] } else { vec![nv] });
+            results.push(to_numpy(py, dims, data)?);
+        }
+        if results.len() == 1 {
+            Ok(results.remove(0))
+        } else {
+            Ok(PyTuple::new(py, results)?.into_any())
+        }
+    }
+}
+
+#[pymethods]
+impl PyModel {
+    /// Opens compiled model `name`; ValueError lists the available ones.
+    #[new]
+    fn new(name: &str) -> PyResult<Self> {
+        let entry = generated::model(name);
+        let kernels = kernels::kernels(name);
+        match (entry, kernels) {
+            (Some(e), Some(k)) => Ok(PyModel {
+                shape: Shape {
+                    name: e.name,
+                    floating: e.floating,
+                    nj: e.nj,
+                    nv: e.nv,
+                },
+                coordinates: e.coordinates,
+                kernels: k,
+            }),
+            _ => Err(value_error(format!(
+                "unknown built-in model '{name}'; available: {}",
+                model_names().join(", ")
+            ))),
+        }
+    }
+
+    /// The model's name.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.shape.name
+    }
+
+    /// Number of generalized velocities (6 + nj for a floating base, nj for a fixed one).
+    #[getter]
+    fn nv(&self) -> usize {
+        self.shape.nv
+    }
+
+    /// Number of joint coordinates.
+    #[getter]
+    fn nj(&self) -> usize {
+        self.shape.nj
+    }
+
+    /// Joint coordinate names, in the order of theta (and of the joint rows of v).
+    #[getter]
+    fn coordinates(&self) -> Vec<&'static str> {
+        self.coordinates.to_vec()
+    }
+
+    /// True for a floating base (state `(R, p, theta, v)`), False for a fixed one
+    /// (`(theta, v)`).
+    #[getter]
+    fn floating(&self) -> bool {
+        self.shape.floating
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model('{}')  # {} base, nj = {}, nv = {}",
+            self.shape.name,
+            if self.shape.floating { "floating" } else { "fixed" },
+            self.shape.nj,
+            self.shape.nv
+        )
+    }
+
+    /// Mass matrix M(q): `mass_matrix(R, p, theta)` or `mass_matrix(theta)`; (nv, nv).
+    #[pyo3(signature = (*state))]
+    fn mass_matrix<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+        self.call(py, Function::MassMatrix, state)
+    }
+
+    /// Coriolis matrix C(q, v), with Ṁ = C + Cᵀ; (nv, nv).
+    #[pyo3(signature = (*state))]
+    fn coriolis_matrix<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+        self.call(py, Function::CoriolisMatrix, state)
+    }
+
+    /// Generalized gravity G(q): `gravity(R, p, theta)` or `gravity(theta)`; (nv,).
+    #[pyo3(signature = (*state))]
+    fn gravity<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+        self.call(py, Function::Gravity, state)
+    }
+
+    /// Bias forces C(q, v) v + G(q); (nv,).
+    #[pyo3(signature = (*state))]
+    fn bias<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+        self.call(py, Function::Bias, state)
+    }
+
+    /// Generalized momentum M(q) v; (nv,).
+    #[pyo3(signature = (*state))]
+    fn momentum<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+        self.call(py, Function::Momentum, state)
+    }
+
+    /// The momentum observer's drift term Cᵀ(q, v) v − G(q); (nv,).
+    #[pyo3(signature = (*state))]
+    fn observer_vector<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+        self.call(py, Function::ObserverVector, state)
+    }
+
+    /// `(M, C, G)` in one fused pass, sharing the kinematics the three have in common.
+    #[pyo3(signature = (*state))]
+    fn mass_coriolis_gravity<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.call(py, Function::MassCoriolisGravity, state)
+    }
+
+    /// Benchmark support: times `reps` runs of the plain Rust loop over the same (batched)
+    /// states, `states.iter().map(mass_coriolis_gravity).collect::<Vec<_>>()`, and returns
+    /// each run's seconds. The states are validated as `mass_coriolis_gravity` validates them.
+    #[pyo3(signature = (*state, reps = 5))]
+    fn _time_rust_loop(&self, py: Python<'_>, state: &Bound<'_, PyTuple>, reps: usize) -> PyResult<Vec<f64>> {
+        let f = Function::MassCoriolisGravity;
+        check::count(&self.shape, f, state.len()).map_err(value_error)?;
+        let names = check::fields(&self.shape, f);
+        let mut arrays = Vec::with_capacity(names.len());
+        for (obj, name) in state.iter().zip(names) {
+            arrays.push(float_array(&obj, name)?);
+        }
+        let mut slices = Vec::with_capacity(arrays.len());
+        for (a, name) in arrays.iter().zip(names) {
+            let data = a
+                .as_slice()
+                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
+            slices.push(Input { shape: a.shape(), data });
+        }
+        let (shape, kernels) = (self.shape, self.kernels);
+        py.detach(move || {
+            let (batch, _) = check::validate(&shape, f, &slices)?;
+            kernels
+                .time_rust_loop(&batch, reps)
+                .ok_or_else(|| "internal error: malformed batch".to_string())
+        })
+        .map_err(value_error)
+    }
+}
+
+fn model_names() -> Vec<&'static str> {
+    generated::models().iter().map(|m| m.name).collect()
+}
+
+/// Names of the compiled models, in file-name order.
+#[pyfunction]
+fn models() -> Vec<&'static str> {
+    model_names()
+}
+
+fn columns_to_dict<'py>(py: Python<'py>, cols: bridge::Columns) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, values) in cols {
+        d.set_item(name, values.into_pyarray(py))?;
+    }
+    Ok(d)
+}
+
+/// A log argument: a path (str or os.PathLike) or a mapping of column name to 1-D values
+/// (a dict of numpy arrays, a pandas DataFrame, …).
+fn source(log: &Bound<'_, PyAny>) -> PyResult<bridge::Source> {
+    if log.is_instance_of::<PyString>() || log.hasattr("__fspath__")? {
+        let path: PathBuf = log.extract()?;
+        return Ok(bridge::Source::Path(path));
+    }
+    if !log.hasattr("keys")? {
+        return Err(value_error(format!(
+            "log: expected a path (str or os.PathLike) or a mapping of column name to array, got {}",
+            type_name(log)
+        )));
+    }
+    let asarray = log.py().import("numpy")?.getattr("asarray")?;
+    let mut cols = Vec::new();
+    for key in log.call_method0("keys")?.try_iter()? {
+        let key = key?;
+        let Ok(name) = key.extract::<String>() else {
+            return Err(value_error(format!(
+                "log: column names must be strings, got {}",
+                type_name(&key)
+            )));
+        };
+        let values = asarray.call1((log.get_item(&key)?,))?;
+        let bad = |what: String| value_error(format!("<memory>: column '{name}': {what}"));
+        let Ok(array) = values.cast::<PyArrayDyn<f64>>() else {
+            let dtype = values
+                .getattr("dtype")
+                .and_then(|d| d.str().map(|s| s.to_string()))
+                .unwrap_or_else(|_| "?".into());
+            return Err(bad(format!(
+                "expected float64 values, got dtype {dtype} (convert with .astype(numpy.float64))"
+            )));
+        };
+        let ro = array.try_readonly().map_err(|e| bad(e.to_string()))?;
+        if ro.ndim() != 1 {
+            return Err(bad(format!(
+                "expected a 1-D array, got shape {}",
+                check::tuple(ro.shape())
+            )));
+        }
+        cols.push((name, ro.as_array().iter().copied().collect()));
+    }
+    Ok(bridge::Source::Columns(cols))
+}
+
+/// Reads a rig log (CSV, columns by name) with the CLI's strict reader: every column must
+/// hold finite numbers and `t` must strictly increase. Returns `{name: float64 array}` in
+/// file order. ValueError names the file, line and column of a problem; FileNotFoundError
+/// for a missing file.
+#[pyfunction]
+fn read_log<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
+    let cols = py.detach(|| bridge::read_log(&path)).map_err(bridge_error)?;
+    columns_to_dict(py, cols)
+}
+
+/// `read_log(path)` as a pandas DataFrame (one column per log column, file order). Needs
+/// pandas; ImportError says so when it is missing.
+#[pyfunction]
+fn read_log_frame<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
+    let pandas = py.import("pandas").map_err(|e| {
+        PyImportError::new_err(format!(
+            "read_log_frame needs pandas ({e}); read_log returns the same columns as numpy arrays"
+        ))
+    })?;
+    let d = read_log(py, path)?;
+    pandas.getattr("DataFrame")?.call1((d,))
+}
+
+/// Runs the momentum observer over an Aerobat log, as `aerobat observe` does, and returns
+/// the columns of its output file: `{"t", "fx", "fy", "fz"}` (aerodynamic force, world
+/// frame, N) plus `{"tx", "ty", "tz"}` (torque about the body origin, body frame, N·m) except
+/// in `joints` mode.
+///
+/// `log` is a path or a mapping of column name to 1-D float64 values (a dict of arrays, a
+/// DataFrame). `mode`: `free`, `loadcell` or `joints`. `gain` K (rad/s); `velocity`:
+/// `zero-phase` (re-estimated from the logged angles over ±`velocity_window` s) or `log`
+/// (the qd_* columns); `smoothing`: `zero-phase` or `causal` (the real-time observer).
+/// The defaults are the CLI's. Runs with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (log, mode = "loadcell", gain = 500.0, velocity = "zero-phase", velocity_window = 0.007, smoothing = "zero-phase"))]
+fn observe<'py>(
+    py: Python<'py>,
+    log: &Bound<'py, PyAny>,
+    mode: &str,
+    gain: f64,
+    velocity: &str,
+    velocity_window: f64,
+    smoothing: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let src = source(log)?;
+    let settings = bridge::Settings {
+        mode: mode.into(),
+        gain,
+        velocity: velocity.into(),
+        velocity_window,
+        smoothing: smoothing.into(),
+    };
+    let cols = py
+        .detach(|| bridge::observe(src, &settings))
+        .map_err(bridge_error)?;
+    columns_to_dict(py, cols)
+}
+
+/// A trained MLP regression, from the JSON file `aerobat train` writes:
+/// `Regressor.load(path).predict(log)`.
+#[pyclass(frozen, module = "aerobat", name = "Regressor")]
+struct PyRegressor {
+    inner: bridge::Regressor,
+}
+
+#[pymethods]
+impl PyRegressor {
+    /// Loads and validates a model file (ValueError on bad content, FileNotFoundError).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let inner = py
+            .detach(|| bridge::Regressor::load(&path))
+            .map_err(bridge_error)?;
+        Ok(PyRegressor { inner })
+    }
+
+    /// The feature set: `paper` or `phase`.
+    #[getter]
+    fn features(&self) -> &str {
+        self.inner.features()
+    }
+
+    /// The network's inputs, in order.
+    #[getter]
+    fn inputs(&self) -> Vec<String> {
+        self.inner.inputs().to_vec()
+    }
+
+    /// The log columns the features are computed from.
+    #[getter]
+    fn columns(&self) -> Vec<String> {
+        self.inner.columns().to_vec()
+    }
+
+    /// Forces `{"t", "fx", "fy", "fz"}` (N, world frame) for every sample of `log` (a path or a
+    /// mapping of columns), as `aerobat predict` writes them. Runs with the GIL released.
+    fn predict<'py>(&self, py: Python<'py>, log: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let src = source(log)?;
+        let cols = py
+            .detach(|| self.inner.predict(src))
+            .map_err(bridge_error)?;
+        columns_to_dict(py, cols)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Regressor(features='{}')", self.inner.features())
+    }
+}
+
+/// Compiled Aerobat dynamics, the momentum observer, the log reader and the MLP regression on
+/// numpy arrays. See `Model`, `models`, `read_log`, `read_log_frame`, `observe`, `Regressor`.
+#[pymodule]
+fn aerobat(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(models, m)?)?;
+    m.add_function(wrap_pyfunction!(read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(read_log_frame, m)?)?;
+    m.add_function(wrap_pyfunction!(observe, m)?)?;
+    m.add_class::<PyModel>()?;
+    m.add_class::<PyRegressor>()?;
+    m.add("__all__", ["Model", "Regressor", "models", "observe", "read_log", "read_log_frame"])?;
+    Ok(())
+}
