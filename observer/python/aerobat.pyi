@@ -5,22 +5,22 @@ raises FileNotFoundError). Batched calls release the GIL.
 """
 
 import os
-from typing import Any, Mapping, Union
+from typing import Any, Mapping, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
-Array = npt.NDArray[np.float64]
-"""A float64 numpy array."""
+_Array = npt.NDArray[np.float64]
 
-LogLike = Union[str, "os.PathLike[str]", Mapping[str, npt.ArrayLike]]
-"""A log: a CSV path, or a mapping of column name to 1-D float64 values (dict, DataFrame)."""
+# A log: a CSV path, or a mapping of column name to 1-D float64 values (dict, DataFrame).
+_LogLike = Union[str, "os.PathLike[str]", Mapping[str, npt.ArrayLike]]
 
-__all__: list[str]
+__all__ = ["Model", "Regressor", "models", "observe", "read_log", "read_log_frame"]
 
 def models() -> list[str]:
     """Names of the compiled models, in file-name order."""
 
+@final
 class Model:
     """A compiled model: ``Model("aerobat")``.
 
@@ -33,7 +33,7 @@ class Model:
     a leading N for a batch.
     """
 
-    def __init__(self, name: str) -> None:
+    def __new__(cls, name: str) -> "Model":
         """Opens compiled model ``name``; ValueError lists the available ones."""
     @property
     def name(self) -> str:
@@ -45,46 +45,53 @@ class Model:
     def nj(self) -> int:
         """Number of joint coordinates."""
     @property
+    def total_mass(self) -> float:
+        """Total mass of the tree (kg)."""
+    @property
+    def g(self) -> float:
+        """Gravity g (m/s^2), along -e3 of the world."""
+    @property
     def coordinates(self) -> list[str]:
         """Joint coordinate names, in the order of theta."""
     @property
     def floating(self) -> bool:
         """True for a floating base (state ``(R, p, theta, v)``), False for a fixed one."""
-    def mass_matrix(self, *state: Array) -> Array:
+    def mass_matrix(self, *state: _Array) -> _Array:
         """Mass matrix M(q): ``mass_matrix(R, p, theta)`` or ``mass_matrix(theta)``; (nv, nv)."""
-    def coriolis_matrix(self, *state: Array) -> Array:
+    def coriolis_matrix(self, *state: _Array) -> _Array:
         """Coriolis matrix C(q, v), with Mdot = C + C^T; (nv, nv)."""
-    def gravity(self, *state: Array) -> Array:
+    def gravity(self, *state: _Array) -> _Array:
         """Generalized gravity G(q): ``gravity(R, p, theta)`` or ``gravity(theta)``; (nv,)."""
-    def bias(self, *state: Array) -> Array:
+    def bias(self, *state: _Array) -> _Array:
         """Bias forces C(q, v) v + G(q); (nv,)."""
-    def momentum(self, *state: Array) -> Array:
+    def momentum(self, *state: _Array) -> _Array:
         """Generalized momentum M(q) v; (nv,)."""
-    def observer_vector(self, *state: Array) -> Array:
+    def observer_vector(self, *state: _Array) -> _Array:
         """The momentum observer's drift term C^T(q, v) v - G(q); (nv,)."""
-    def mass_coriolis_gravity(self, *state: Array) -> tuple[Array, Array, Array]:
+    def mass_coriolis_gravity(self, *state: _Array) -> tuple[_Array, _Array, _Array]:
         """``(M, C, G)`` in one fused pass."""
-    def _time_rust_loop(self, *state: Array, reps: int = 5) -> list[float]:
+    def _time_rust_loop(self, *state: _Array, reps: int = 5) -> list[float]:
         """Benchmark support: seconds of each of ``reps`` runs of the plain Rust loop
         ``states.iter().map(mass_coriolis_gravity).collect()`` over the same states."""
 
-def read_log(path: Union[str, "os.PathLike[str]"]) -> dict[str, Array]:
+def read_log(path: Union[str, "os.PathLike[str]"]) -> dict[str, _Array]:
     """Reads a rig log with the CLI's strict reader; ``{column: float64 array}`` in file order."""
 
 def read_log_frame(path: Union[str, "os.PathLike[str]"]) -> Any:
     """``read_log(path)`` as a ``pandas.DataFrame``; ImportError without pandas."""
 
 def observe(
-    log: LogLike,
+    log: _LogLike,
     mode: str = "loadcell",
     gain: float = 500.0,
     velocity: str = "zero-phase",
     velocity_window: float = 0.007,
     smoothing: str = "zero-phase",
-) -> dict[str, Array]:
+) -> dict[str, _Array]:
     """The momentum observer over an Aerobat log, as ``aerobat observe``: columns t, fx, fy, fz
     (and tx, ty, tz except in ``joints`` mode)."""
 
+@final
 class Regressor:
     """A trained MLP regression (the file ``aerobat train`` writes)."""
 
@@ -100,5 +107,5 @@ class Regressor:
     @property
     def columns(self) -> list[str]:
         """The log columns the features are computed from."""
-    def predict(self, log: LogLike) -> dict[str, Array]:
+    def predict(self, log: _LogLike) -> dict[str, _Array]:
         """Forces t, fx, fy, fz for every sample of ``log``, as ``aerobat predict`` writes them."""

@@ -68,6 +68,17 @@ fn run() -> Result<(), String> {
         );
     }
     src.push_str("        _ => None,\n    }\n}\n");
+    src.push_str(
+        "/// (total mass in kg, gravity in m/s²) of every compiled model, by name.\n\
+         pub(crate) fn constants(name: &str) -> Option<(f64, f64)> {\n    match name {\n",
+    );
+    for n in &names {
+        let _ = writeln!(
+            src,
+            "        \"{n}\" => Some((generated::{n}::TOTAL_MASS, generated::{n}::GRAVITY)),"
+        );
+    }
+    src.push_str("        _ => None,\n    }\n}\n");
     let out = PathBuf::from(std::env::var("OUT_DIR").map_err(|e| e.to_string())?);
     let path = out.join("typed.rs");
     if std::fs::read_to_string(&path).ok().as_deref() != Some(src.as_str()) {

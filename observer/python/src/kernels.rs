@@ -238,6 +238,11 @@ where
 
 include!(concat!(env!("OUT_DIR"), "/typed.rs"));
 
+/// `(total mass (kg), gravity (m/s², along −e3 of the world))` of compiled model `name`.
+pub fn mass_and_gravity(name: &str) -> Option<(f64, f64)> {
+    constants(name)
+}
+
 /// The typed kernels of compiled model `name`, if there is one.
 pub fn kernels(name: &str) -> Option<&'static (dyn Kernels + Sync)> {
     typed(name)

@@ -94,6 +94,8 @@ fn to_numpy<'py>(py: Python<'py>, shape: Vec<usize>, data: Vec<f64>) -> PyResult
 #[pyclass(frozen, module = "aerobat", name = "Model")]
 struct PyModel {
     shape: Shape,
+    total_mass: f64,
+    gravity: f64,
     coordinates: &'static [&'static str],
     kernels: &'static (dyn Kernels + Sync),
 }
@@ -169,8 +171,10 @@ impl PyModel {
     fn new(name: &str) -> PyResult<Self> {
         let entry = generated::model(name);
         let kernels = kernels::kernels(name);
-        match (entry, kernels) {
-            (Some(e), Some(k)) => Ok(PyModel {
+        match (entry, kernels, kernels::mass_and_gravity(name)) {
+            (Some(e), Some(k), Some((total_mass, gravity))) => Ok(PyModel {
+                total_mass,
+                gravity,
                 shape: Shape {
                     name: e.name,
                     floating: e.floating,
@@ -203,6 +207,18 @@ impl PyModel {
     #[getter]
     fn nj(&self) -> usize {
         self.shape.nj
+    }
+
+    /// Total mass of the tree (kg).
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+
+    /// Gravity g (m/s²), along −e3 of the world.
+    #[getter]
+    fn g(&self) -> f64 {
+        self.gravity
     }
 
     /// Joint coordinate names, in the order of theta (and of the joint rows of v).
