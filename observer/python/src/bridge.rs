@@ -68,7 +68,12 @@ fn exists(path: &Path) -> Result<(), Error> {
 fn columns_of(log: &Log) -> Columns {
     log.columns()
         .iter()
-        .map(|c| (c.clone(), log.column(c).map(<[f64]>::to_vec).unwrap_or_default()))
+        .map(|c| {
+            (
+                c.clone(),
+                log.column(c).map(<[f64]>::to_vec).unwrap_or_default(),
+            )
+        })
         .collect()
 }
 
@@ -176,7 +181,11 @@ fn options(s: &Settings) -> Result<(Mode, Options), Error> {
 pub fn observe(source: Source, settings: &Settings) -> Result<Columns, Error> {
     let (mode, opts) = options(settings)?;
     let name = source.describe();
-    let required = required_columns(&generated::aerobat::COORDINATES, true, mode == Mode::LoadCell);
+    let required = required_columns(
+        &generated::aerobat::COORDINATES,
+        true,
+        mode == Mode::LoadCell,
+    );
     let log = open(source, Some(&required))?;
     let est = estimate_log(&log, mode, &opts).map_err(|e| invalid(format!("{name}: {e}")))?;
     let with_torque = mode != Mode::Joints;
@@ -219,7 +228,11 @@ impl Regressor {
         Ok(Regressor {
             features: set.to_string(),
             inputs: set.inputs().iter().map(|s| s.to_string()).collect(),
-            columns: set.required_columns().iter().map(|s| s.to_string()).collect(),
+            columns: set
+                .required_columns()
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
             model: Mutex::new(model),
         })
     }
@@ -256,8 +269,8 @@ impl Regressor {
         let mut f = [0.0; 3];
         for i in 0..n {
             model.predict(feats.row(i), &mut f);
-            for k in 0..3 {
-                cols[k][i] = f[k];
+            for (col, x) in cols.iter_mut().zip(f) {
+                col[i] = x;
             }
         }
         let [fx, fy, fz] = cols;

@@ -93,7 +93,11 @@ pub fn count(model: &Shape, f: Function, given: usize) -> Result<(), String> {
 }
 
 /// Validates the arrays of `f` (one per entry of [`fields`], in order) into a batch.
-pub fn validate<'a>(model: &Shape, f: Function, inputs: &[Input<'a>]) -> Result<Validated<'a>, String> {
+pub fn validate<'a>(
+    model: &Shape,
+    f: Function,
+    inputs: &[Input<'a>],
+) -> Result<Validated<'a>, String> {
     count(model, f, inputs.len())?;
     let names = fields(model, f);
     // The first array decides between one state and a batch.

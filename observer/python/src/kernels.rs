@@ -187,9 +187,9 @@ where
             i * nv..(i + 1) * nv
         }
         match (f, outs) {
-            (Function::MassMatrix, [a]) => {
-                Self::each(batch, |q, _, i| put_matrix(&D::mass_matrix(q), &mut a[m(i, NV)]))
-            }
+            (Function::MassMatrix, [a]) => Self::each(batch, |q, _, i| {
+                put_matrix(&D::mass_matrix(q), &mut a[m(i, NV)])
+            }),
             (Function::CoriolisMatrix, [a]) => Self::each(batch, |q, v, i| {
                 put_matrix(&D::coriolis_matrix(q, v), &mut a[m(i, NV)])
             }),

@@ -43,7 +43,10 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
 }
 
 /// Borrows `obj` as a C-contiguous, aligned float64 numpy array, or says what it is instead.
-fn float_array<'py>(obj: &Bound<'py, PyAny>, field: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+fn float_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    field: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
     let Ok(untyped) = obj.cast::<PyUntypedArray>() else {
         return Err(value_error(format!(
             "field '{field}': expected a numpy float64 array, got {}",
@@ -75,7 +78,11 @@ fn float_array<'py>(obj: &Bound<'py, PyAny>, field: &str) -> PyResult<PyReadonly
         .map_err(|e| value_error(format!("field '{field}': {e}")))
 }
 
-fn to_numpy<'py>(py: Python<'py>, shape: Vec<usize>, data: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+fn to_numpy<'py>(
+    py: Python<'py>,
+    shape: Vec<usize>,
+    data: Vec<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
     let a = Array::from_shape_vec(IxDyn(&shape), data)
         .map_err(|e| value_error(format!("internal error: output shape: {e}")))?;
     Ok(a.into_pyarray(py).into_any())
@@ -125,7 +132,9 @@ impl PyModel {
         }
         // A batch has one more axis than a state's first array (R: 2, theta: 1).
         let first_ndim = if names[0] == "R" { 2 } else { 1 };
-        let batched = slices.first().is_some_and(|s| s.shape.len() == first_ndim + 1);
+        let batched = slices
+            .first()
+            .is_some_and(|s| s.shape.len() == first_ndim + 1);
         let shape = self.shape;
         let kernels = self.kernels;
         let nv = shape.nv;
@@ -144,12 +153,7 @@ impl PyModel {
             }
             Ok((n, outs))
         };
-        let (n, outs) = if batched {
-            py.detach(work)
-        } else {
-            work()
-        }
-        .map_err(value_error)?;
+        let (n, outs) = if batched { py.detach(work) } else { work() }.map_err(value_error)?;
         let mut results = Vec::with_capacity(outs.len());
         for (data, &matrix) in outs.into_iter().zip(f.outputs()) {
             let mut dims: Vec<usize> = n.into_iter().collect();
@@ -238,7 +242,11 @@ impl PyModel {
         format!(
             "Model('{}')  # {} base, nj = {}, nv = {}",
             self.shape.name,
-            if self.shape.floating { "floating" } else { "fixed" },
+            if self.shape.floating {
+                "floating"
+            } else {
+                "fixed"
+            },
             self.shape.nj,
             self.shape.nv
         )
@@ -246,37 +254,61 @@ impl PyModel {
 
     /// Mass matrix M(q): `mass_matrix(R, p, theta)` or `mass_matrix(theta)`; (nv, nv).
     #[pyo3(signature = (*state))]
-    fn mass_matrix<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         self.call(py, Function::MassMatrix, state)
     }
 
     /// Coriolis matrix C(q, v), with Ṁ = C + Cᵀ; (nv, nv).
     #[pyo3(signature = (*state))]
-    fn coriolis_matrix<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         self.call(py, Function::CoriolisMatrix, state)
     }
 
     /// Generalized gravity G(q): `gravity(R, p, theta)` or `gravity(theta)`; (nv,).
     #[pyo3(signature = (*state))]
-    fn gravity<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+    fn gravity<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         self.call(py, Function::Gravity, state)
     }
 
     /// Bias forces C(q, v) v + G(q); (nv,).
     #[pyo3(signature = (*state))]
-    fn bias<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+    fn bias<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         self.call(py, Function::Bias, state)
     }
 
     /// Generalized momentum M(q) v; (nv,).
     #[pyo3(signature = (*state))]
-    fn momentum<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+    fn momentum<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         self.call(py, Function::Momentum, state)
     }
 
     /// The momentum observer's drift term Cᵀ(q, v) v − G(q); (nv,).
     #[pyo3(signature = (*state))]
-    fn observer_vector<'py>(&self, py: Python<'py>, state: &Bound<'py, PyTuple>) -> PyResult<Bound<'py, PyAny>> {
+    fn observer_vector<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         self.call(py, Function::ObserverVector, state)
     }
 
@@ -294,7 +326,12 @@ impl PyModel {
     /// states, `states.iter().map(mass_coriolis_gravity).collect::<Vec<_>>()`, and returns
     /// each run's seconds. The states are validated as `mass_coriolis_gravity` validates them.
     #[pyo3(signature = (*state, reps = 5))]
-    fn _time_rust_loop(&self, py: Python<'_>, state: &Bound<'_, PyTuple>, reps: usize) -> PyResult<Vec<f64>> {
+    fn _time_rust_loop(
+        &self,
+        py: Python<'_>,
+        state: &Bound<'_, PyTuple>,
+        reps: usize,
+    ) -> PyResult<Vec<f64>> {
         let f = Function::MassCoriolisGravity;
         check::count(&self.shape, f, state.len()).map_err(value_error)?;
         let names = check::fields(&self.shape, f);
@@ -307,7 +344,10 @@ impl PyModel {
             let data = a
                 .as_slice()
                 .map_err(|e| value_error(format!("field '{name}': {e}")))?;
-            slices.push(Input { shape: a.shape(), data });
+            slices.push(Input {
+                shape: a.shape(),
+                data,
+            });
         }
         let (shape, kernels) = (self.shape, self.kernels);
         py.detach(move || {
@@ -390,7 +430,9 @@ fn source(log: &Bound<'_, PyAny>) -> PyResult<bridge::Source> {
 /// for a missing file.
 #[pyfunction]
 fn read_log<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let cols = py.detach(|| bridge::read_log(&path)).map_err(bridge_error)?;
+    let cols = py
+        .detach(|| bridge::read_log(&path))
+        .map_err(bridge_error)?;
     columns_to_dict(py, cols)
 }
 
@@ -480,7 +522,11 @@ impl PyRegressor {
 
     /// Forces `{"t", "fx", "fy", "fz"}` (N, world frame) for every sample of `log` (a path or a
     /// mapping of columns), as `aerobat predict` writes them. Runs with the GIL released.
-    fn predict<'py>(&self, py: Python<'py>, log: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        log: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let src = source(log)?;
         let cols = py
             .detach(|| self.inner.predict(src))
@@ -503,6 +549,16 @@ fn aerobat(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(observe, m)?)?;
     m.add_class::<PyModel>()?;
     m.add_class::<PyRegressor>()?;
-    m.add("__all__", ["Model", "Regressor", "models", "observe", "read_log", "read_log_frame"])?;
+    m.add(
+        "__all__",
+        [
+            "Model",
+            "Regressor",
+            "models",
+            "observe",
+            "read_log",
+            "read_log_frame",
+        ],
+    )?;
     Ok(())
 }

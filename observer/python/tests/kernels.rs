@@ -15,11 +15,18 @@ const FUNCTIONS: [Function; 7] = [
     Function::MassCoriolisGravity,
 ];
 
+/// One state's (R row-major, p, theta, v); R and p empty for a fixed base.
+type State = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// A deterministic pseudo-random state of model `e` (R from a unit quaternion).
-fn state(e: &generated::ModelEntry, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
-    let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+fn state(e: &generated::ModelEntry, seed: u64) -> State {
+    let mut x = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     let mut next = move || {
-        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((x >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     };
     let (mut r, mut p) = (Vec::new(), Vec::new());
@@ -45,7 +52,7 @@ fn state(e: &generated::ModelEntry, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>,
     (r, p, theta, v)
 }
 
-fn registry(e: &generated::ModelEntry, f: Function, s: &(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)) -> Vec<Vec<f64>> {
+fn registry(e: &generated::ModelEntry, f: Function, s: &State) -> Vec<Vec<f64>> {
     let q: Vec<f64> = s.0.iter().chain(&s.1).chain(&s.2).copied().collect();
     let (nv, v) = (e.nv, &s.3);
     let mut mat = vec![0.0; nv * nv];
@@ -85,10 +92,13 @@ fn registry(e: &generated::ModelEntry, f: Function, s: &(Vec<f64>, Vec<f64>, Vec
     }
 }
 
-fn eval(e: &generated::ModelEntry, f: Function, states: &[(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)]) -> Vec<Vec<f64>> {
+fn eval(e: &generated::ModelEntry, f: Function, states: &[State]) -> Vec<Vec<f64>> {
     let k = kernels(e.name).expect("every compiled model has typed kernels");
-    let cat = |pick: fn(&(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)) -> &Vec<f64>| -> Vec<f64> {
-        states.iter().flat_map(|s| pick(s).iter().copied()).collect()
+    let cat = |pick: fn(&State) -> &Vec<f64>| -> Vec<f64> {
+        states
+            .iter()
+            .flat_map(|s| pick(s).iter().copied())
+            .collect()
     };
     let (r, p, th, v) = (cat(|s| &s.0), cat(|s| &s.1), cat(|s| &s.2), cat(|s| &s.3));
     let batch = Batch {
@@ -122,12 +132,21 @@ fn typed_kernels_match_the_registry_and_batches_match_single_states() {
                 for ((b, one), refv) in batch.iter().zip(&single).zip(&reference) {
                     let size = one.len();
                     // Batched and single evaluation run the same code: bit for bit.
-                    assert_eq!(&b[i * size..(i + 1) * size], one.as_slice(), "{} {f:?}", e.name);
+                    assert_eq!(
+                        &b[i * size..(i + 1) * size],
+                        one.as_slice(),
+                        "{} {f:?}",
+                        e.name
+                    );
                     // The fused function and the registry's separate ones are different code:
                     // they agree to rounding.
                     let scale = refv.iter().fold(1.0f64, |a, x| a.max(x.abs()));
                     for (x, y) in one.iter().zip(refv) {
-                        assert!((x - y).abs() <= 1e-12 * scale, "{} {f:?}: {x} vs {y}", e.name);
+                        assert!(
+                            (x - y).abs() <= 1e-12 * scale,
+                            "{} {f:?}: {x} vs {y}",
+                            e.name
+                        );
                     }
                     if f != Function::MassCoriolisGravity {
                         assert_eq!(one, refv, "{} {f:?}: same generated function", e.name);
@@ -143,7 +162,13 @@ fn wrong_buffer_sizes_are_refused_without_panicking() {
     let e = generated::model("double_pendulum").expect("model");
     let k = kernels(e.name).expect("kernels");
     let th = [0.1, 0.2];
-    let batch = Batch { n: 1, rotation: &[], position: &[], theta: &th, velocity: &[] };
+    let batch = Batch {
+        n: 1,
+        rotation: &[],
+        position: &[],
+        theta: &th,
+        velocity: &[],
+    };
     let mut short = vec![0.0; 3];
     assert!(!k.eval(Function::MassMatrix, &batch, &mut [short.as_mut_slice()]));
     assert!(short.iter().all(|&x| x == 0.0));
@@ -154,7 +179,12 @@ fn wrong_buffer_sizes_are_refused_without_panicking() {
 }
 
 fn aerobat_shape() -> Shape {
-    Shape { name: "aerobat", floating: true, nj: 8, nv: 14 }
+    Shape {
+        name: "aerobat",
+        floating: true,
+        nj: 8,
+        nv: 14,
+    }
 }
 
 #[test]
@@ -164,25 +194,42 @@ fn validation_messages() {
     let p = [0.0; 3];
     let th = [0.1; 8];
     let v = [0.2; 14];
-    let ok = |shape: &'static [usize], data: &'static [f64]| Input { shape, data };
-    let _ = ok;
-    let inp = |shape: &[usize], data: &[f64]| -> (Vec<usize>, Vec<f64>) { (shape.to_vec(), data.to_vec()) };
+    let inp = |shape: &[usize], data: &[f64]| -> (Vec<usize>, Vec<f64>) {
+        (shape.to_vec(), data.to_vec())
+    };
     let run = |arrays: &[(Vec<usize>, Vec<f64>)]| -> Result<Option<usize>, String> {
-        let inputs: Vec<Input<'_>> = arrays.iter().map(|(s, d)| Input { shape: s, data: d }).collect();
+        let inputs: Vec<Input<'_>> = arrays
+            .iter()
+            .map(|(s, d)| Input { shape: s, data: d })
+            .collect();
         check::validate(&m, Function::MassCoriolisGravity, &inputs).map(|(_, n)| n)
     };
-    let good = vec![inp(&[3, 3], &eye), inp(&[3], &p), inp(&[8], &th), inp(&[14], &v)];
+    let good = vec![
+        inp(&[3, 3], &eye),
+        inp(&[3], &p),
+        inp(&[8], &th),
+        inp(&[14], &v),
+    ];
     assert_eq!(run(&good), Ok(None));
     let mut bad = good.clone();
     bad[2] = inp(&[7], &th[..7]);
-    assert_eq!(run(&bad), Err("field 'theta': expected 8 numbers, got 7".into()));
+    assert_eq!(
+        run(&bad),
+        Err("field 'theta': expected 8 numbers, got 7".into())
+    );
     let mut bad = good.clone();
     bad[3].1[5] = f64::NAN;
-    assert_eq!(run(&bad), Err("field 'v': entry 5 is not finite (NaN)".into()));
+    assert_eq!(
+        run(&bad),
+        Err("field 'v': entry 5 is not finite (NaN)".into())
+    );
     let mut bad = good.clone();
     bad[0].1[0] = 2.0;
     let e = run(&bad).expect_err("not a rotation");
-    assert!(e.starts_with("field 'R': not a rotation matrix (max |RᵀR − I| = 3e0, det = 2;"), "{e}");
+    assert!(
+        e.starts_with("field 'R': not a rotation matrix (max |RᵀR − I| = 3e0, det = 2;"),
+        "{e}"
+    );
     let mut bad = good.clone();
     bad[0] = inp(&[9], &eye);
     assert_eq!(
@@ -199,7 +246,10 @@ fn validation_messages() {
         inp(&[2, 14], &[0.2; 28]),
     ];
     let e = run(&batch).expect_err("state 1");
-    assert!(e.starts_with("state 1: field 'R': not a rotation matrix"), "{e}");
+    assert!(
+        e.starts_with("state 1: field 'R': not a rotation matrix"),
+        "{e}"
+    );
     let mut b = batch.clone();
     b[0] = inp(&[2, 3, 3], &[eye, eye].concat());
     assert_eq!(run(&b), Ok(Some(2)));
@@ -210,12 +260,20 @@ fn validation_messages() {
     );
     b[3] = inp(&[2, 14], &[0.2; 28]);
     b[1].1[4] = f64::INFINITY;
-    assert_eq!(run(&b), Err("state 1: field 'p': entry 1 is not finite (inf)".into()));
+    assert_eq!(
+        run(&b),
+        Err("state 1: field 'p': entry 1 is not finite (inf)".into())
+    );
     assert_eq!(
         check::count(&m, Function::MassCoriolisGravity, 2),
         Err("field 'R': missing (floating-base model needs R, p, theta, v)".into())
     );
-    let fixed = Shape { name: "double_pendulum", floating: false, nj: 2, nv: 2 };
+    let fixed = Shape {
+        name: "double_pendulum",
+        floating: false,
+        nj: 2,
+        nv: 2,
+    };
     assert_eq!(
         check::count(&fixed, Function::Bias, 4),
         Err("fields 'R'/'p' given for a fixed-base model (it takes theta and v only)".into())
