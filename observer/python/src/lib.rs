@@ -16,8 +16,8 @@ use check::{Input, Shape};
 use kernels::{Batch, Function, Kernels};
 use numpy::ndarray::{Array, IxDyn};
 use numpy::{
-    IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn,
+    PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyFileNotFoundError, PyImportError, PyValueError};
 use pyo3::prelude::*;
@@ -42,11 +42,11 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .unwrap_or_else(|_| "?".into())
 }
 
-/// Borrows `obj` as a C-contiguous, aligned float64 numpy array, or says what it is instead.
-fn float_array<'py>(
-    obj: &Bound<'py, PyAny>,
+/// `obj` as a C-contiguous, aligned float64 numpy array, or says what it is instead.
+fn float_array<'a, 'py>(
+    obj: &'a Bound<'py, PyAny>,
     field: &str,
-) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+) -> PyResult<&'a Bound<'py, PyArrayDyn<f64>>> {
     let Ok(untyped) = obj.cast::<PyUntypedArray>() else {
         return Err(value_error(format!(
             "field '{field}': expected a numpy float64 array, got {}",
@@ -73,8 +73,15 @@ fn float_array<'py>(
             "field '{field}': array is not aligned (pass a copy: {field}.copy())"
         )));
     }
-    typed
-        .try_readonly()
+    Ok(typed)
+}
+
+/// Borrows a checked array for reading (numpy's borrow tracking: no copy).
+fn borrow<'py>(
+    a: &Bound<'py, PyArrayDyn<f64>>,
+    field: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    a.try_readonly()
         .map_err(|e| value_error(format!("field '{field}': {e}")))
 }
 
@@ -116,55 +123,146 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyAny>> {
         check::count(&self.shape, f, state.len()).map_err(value_error)?;
         let names = check::fields(&self.shape, f);
+        let objects: Vec<Bound<'py, PyAny>> = state.iter().collect();
         let mut arrays = Vec::with_capacity(names.len());
-        for (obj, name) in state.iter().zip(names) {
-            arrays.push(float_array(&obj, name)?);
+        for (obj, name) in objects.iter().zip(names) {
+            arrays.push(float_array(obj, name)?);
         }
-        let mut slices = Vec::with_capacity(arrays.len());
+        // A batch has one more axis than a state's first array (R: 2, theta: 1).
+        let first_ndim = if names[0] == "R" { 2 } else { 1 };
+        if arrays[0].ndim() == first_ndim + 1 {
+            self.call_batch(py, f, names, &arrays)
+        } else {
+            self.call_single(py, f, &arrays)
+        }
+    }
+
+    /// One state: the inputs are copied (a few dozen numbers, cheaper than numpy's borrow
+    /// tracking) and the outputs are copied into new arrays, all with the GIL held.
+    fn call_single<'py>(
+        &self,
+        py: Python<'py>,
+        f: Function,
+        arrays: &[&Bound<'py, PyArrayDyn<f64>>],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let mut data = Vec::with_capacity(arrays.len());
+        for a in arrays {
+            data.push(a.to_vec().map_err(|e| value_error(e.to_string()))?);
+        }
+        let inputs: Vec<Input<'_>> = arrays
+            .iter()
+            .zip(&data)
+            .map(|(a, d)| Input {
+                shape: a.shape(),
+                data: d,
+            })
+            .collect();
+        let (batch, _) = check::validate(&self.shape, f, &inputs).map_err(value_error)?;
+        let nv = self.shape.nv;
+        let nn = nv * nv;
+        // Exactly sized: zeroing fixed-size stack buffers of the largest model cost more than
+        // these three small allocations.
+        let (mut m, mut c, mut g) = match f.outputs() {
+            [true] => (vec![0.0; nn], Vec::new(), Vec::new()),
+            [false] => (Vec::new(), Vec::new(), vec![0.0; nv]),
+            _ => (vec![0.0; nn], vec![0.0; nn], vec![0.0; nv]),
+        };
+        let ok = match f.outputs() {
+            [true] => self.kernels.eval(f, &batch, &mut [&mut m]),
+            [false] => self.kernels.eval(f, &batch, &mut [&mut g]),
+            _ => self.kernels.eval(f, &batch, &mut [&mut m, &mut c, &mut g]),
+        };
+        if !ok {
+            return Err(value_error(
+                "internal error: the kernels refused the validated sizes",
+            ));
+        }
+        let matrix = |a: &[f64]| -> PyResult<Bound<'py, PyAny>> {
+            let view = numpy::ndarray::ArrayView2::from_shape((nv, nv), a)
+                .map_err(|e| value_error(format!("internal error: output shape: {e}")))?;
+            Ok(PyArray2::from_array(py, &view).into_any())
+        };
+        let vector = |a: &[f64]| PyArray1::from_slice(py, a).into_any();
+        match f.outputs() {
+            [true] => matrix(&m[..nn]),
+            [false] => Ok(vector(&g[..nv])),
+            _ => Ok(
+                PyTuple::new(py, [matrix(&m[..nn])?, matrix(&c[..nn])?, vector(&g[..nv])])?
+                    .into_any(),
+            ),
+        }
+    }
+
+    /// A batch: the inputs are borrowed in place, validation and evaluation run with the GIL
+    /// released, and the output buffers become the numpy arrays without a copy.
+    fn call_batch<'py>(
+        &self,
+        py: Python<'py>,
+        f: Function,
+        names: &[&str],
+        arrays: &[&Bound<'py, PyArrayDyn<f64>>],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let mut borrowed = Vec::with_capacity(arrays.len());
         for (a, name) in arrays.iter().zip(names) {
+            borrowed.push(borrow(a, name)?);
+        }
+        let mut inputs = Vec::with_capacity(borrowed.len());
+        for (a, name) in borrowed.iter().zip(names) {
             let data = a
                 .as_slice()
                 .map_err(|e| value_error(format!("field '{name}': {e}")))?;
-            slices.push(Input {
+            inputs.push(Input {
                 shape: a.shape(),
                 data,
             });
         }
-        // A batch has one more axis than a state's first array (R: 2, theta: 1).
-        let first_ndim = if names[0] == "R" { 2 } else { 1 };
-        let batched = slices
-            .first()
-            .is_some_and(|s| s.shape.len() == first_ndim + 1);
-        let shape = self.shape;
-        let kernels = self.kernels;
+        let (shape, kernels) = (self.shape, self.kernels);
         let nv = shape.nv;
-        let sizes: Vec<usize> = f
-            .outputs()
-            .iter()
-            .map(|&m| if m { nv * nv } else { nv })
-            .collect();
-        // Validation and evaluation together, without the GIL for a batch.
         let work = move || -> Result<(Option<usize>, Vec<Vec<f64>>), String> {
-            let (batch, n): (Batch<'_>, Option<usize>) = check::validate(&shape, f, &slices)?;
-            let mut outs: Vec<Vec<f64>> = sizes.iter().map(|s| vec![0.0; s * batch.n]).collect();
-            let mut views: Vec<&mut [f64]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
-            if !kernels.eval(f, &batch, &mut views) {
-                return Err("internal error: the kernels refused the validated sizes".into());
-            }
-            Ok((n, outs))
+            let (batch, n) = check::validate(&shape, f, &inputs)?;
+            Ok((n, eval_owned(kernels, f, &batch, nv)?))
         };
-        let (n, outs) = if batched { py.detach(work) } else { work() }.map_err(value_error)?;
-        let mut results = Vec::with_capacity(outs.len());
-        for (data, &matrix) in outs.into_iter().zip(f.outputs()) {
-            let mut dims: Vec<usize> = n.into_iter().collect();
-            dims.extend(if matrix { vec![nv, nv] } else { vec![nv] });
-            results.push(to_numpy(py, dims, data)?);
-        }
-        if results.len() == 1 {
-            Ok(results.remove(0))
-        } else {
-            Ok(PyTuple::new(py, results)?.into_any())
-        }
+        let (n, outs) = py.detach(work).map_err(value_error)?;
+        outputs(py, f, n, nv, outs)
+    }
+}
+
+fn eval_owned(
+    kernels: &(dyn Kernels + Sync),
+    f: Function,
+    batch: &Batch<'_>,
+    nv: usize,
+) -> Result<Vec<Vec<f64>>, String> {
+    let mut outs: Vec<Vec<f64>> = f
+        .outputs()
+        .iter()
+        .map(|&m| vec![0.0; batch.n * if m { nv * nv } else { nv }])
+        .collect();
+    let mut views: Vec<&mut [f64]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
+    if !kernels.eval(f, batch, &mut views) {
+        return Err("internal error: the kernels refused the validated sizes".into());
+    }
+    Ok(outs)
+}
+
+/// The numpy results of `f` (buffers handed over without a copy): one array, or a tuple.
+fn outputs<'py>(
+    py: Python<'py>,
+    f: Function,
+    n: Option<usize>,
+    nv: usize,
+    outs: Vec<Vec<f64>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut results = Vec::with_capacity(outs.len());
+    for (data, &matrix) in outs.into_iter().zip(f.outputs()) {
+        let mut dims: Vec<usize> = n.into_iter().collect();
+        dims.extend(if matrix { vec![nv, nv] } else { vec![nv] });
+        results.push(to_numpy(py, dims, data)?);
+    }
+    if results.len() == 1 {
+        Ok(results.remove(0))
+    } else {
+        Ok(PyTuple::new(py, results)?.into_any())
     }
 }
 
@@ -335,9 +433,10 @@ impl PyModel {
         let f = Function::MassCoriolisGravity;
         check::count(&self.shape, f, state.len()).map_err(value_error)?;
         let names = check::fields(&self.shape, f);
+        let objects: Vec<Bound<'_, PyAny>> = state.iter().collect();
         let mut arrays = Vec::with_capacity(names.len());
-        for (obj, name) in state.iter().zip(names) {
-            arrays.push(float_array(&obj, name)?);
+        for (obj, name) in objects.iter().zip(names) {
+            arrays.push(borrow(float_array(obj, name)?, name)?);
         }
         let mut slices = Vec::with_capacity(arrays.len());
         for (a, name) in arrays.iter().zip(names) {
