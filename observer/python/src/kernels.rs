@@ -75,10 +75,12 @@ pub struct Batch<'a> {
 
 /// A model's compiled functions over batches.
 pub trait Kernels {
-    /// Evaluates `f` on every state of `batch`, writing output k of state i at
-    /// `outs[k][i * size_k..]` (row-major). Returns false, having written nothing, when a
-    /// buffer has the wrong length; it never panics.
-    fn eval(&self, f: Function, batch: &Batch<'_>, outs: &mut [&mut [f64]]) -> bool;
+    /// Evaluates `f` on every state of `batch`, appending output k of every state to
+    /// `outs[k]` (row-major, state after state; one buffer per entry of
+    /// [`Function::outputs`]). Appending to reserved buffers, rather than writing into zeroed
+    /// ones, saves a pass over fresh memory. Returns false, having appended nothing, when an
+    /// input has the wrong length or `outs` the wrong count; it never panics.
+    fn eval(&self, f: Function, batch: &Batch<'_>, outs: &mut [Vec<f64>]) -> bool;
 
     /// Benchmark support: the same states as `batch` built into typed configurations, then
     /// `reps` timed runs of the plain Rust loop `states.iter().map(mass_coriolis_gravity)
@@ -121,11 +123,11 @@ impl<const NJ: usize> FromState for FixedConfig<NJ> {
 /// The typed kernels of one compiled model `D` with `NJ` joints and `NV` velocities.
 pub struct Typed<D, const NJ: usize, const NV: usize>(pub PhantomData<D>);
 
-/// Writes a matrix row-major (C order).
+/// Appends a matrix row-major (C order).
 #[inline(always)]
-fn put_matrix<const N: usize>(m: &SMatrix<f64, N, N>, out: &mut [f64]) {
+fn put_matrix<const N: usize>(m: &SMatrix<f64, N, N>, out: &mut Vec<f64>) {
     // nalgebra is column-major: the transpose's column-major storage is m's row-major one.
-    out.copy_from_slice(m.transpose().as_slice());
+    out.extend_from_slice(m.transpose().as_slice());
 }
 
 impl<D, const NJ: usize, const NV: usize> Typed<D, NJ, NV>
@@ -133,25 +135,20 @@ where
     D: Dynamics<NV>,
     D::Config: FromState,
 {
-    fn sizes_ok(f: Function, batch: &Batch<'_>, outs: &[&mut [f64]]) -> bool {
+    fn sizes_ok(f: Function, batch: &Batch<'_>, outs: &[Vec<f64>]) -> bool {
         let n = batch.n;
         let floating = D::FLOATING;
-        let inputs = batch.theta.len() == n * NJ
+        batch.theta.len() == n * NJ
             && batch.rotation.len() == if floating { 9 * n } else { 0 }
             && batch.position.len() == if floating { 3 * n } else { 0 }
-            && batch.velocity.len() == if f.needs_velocity() { NV * n } else { 0 };
-        let shapes = f.outputs();
-        inputs
-            && outs.len() == shapes.len()
-            && outs
-                .iter()
-                .zip(shapes)
-                .all(|(o, &matrix)| o.len() == n * if matrix { NV * NV } else { NV })
+            && batch.velocity.len() == if f.needs_velocity() { NV * n } else { 0 }
+            && outs.len() == f.outputs().len()
     }
 
-    /// Runs `body(config, v, i)` for every state (v is zero when the function takes none).
+    /// Runs `body(config, v)` for every state, in order (v is zero when the function takes
+    /// none).
     #[inline(always)]
-    fn each(batch: &Batch<'_>, mut body: impl FnMut(&D::Config, &SVector<f64, NV>, usize)) -> bool {
+    fn each(batch: &Batch<'_>, mut body: impl FnMut(&D::Config, &SVector<f64, NV>)) -> bool {
         let zero = SVector::<f64, NV>::zeros();
         for i in 0..batch.n {
             let Some(q) = D::Config::from_state(batch, i) else {
@@ -165,7 +162,7 @@ where
                     None => return false,
                 }
             };
-            body(&q, &v, i);
+            body(&q, &v);
         }
         true
     }
@@ -176,48 +173,52 @@ where
     D: Dynamics<NV>,
     D::Config: FromState,
 {
-    fn eval(&self, f: Function, batch: &Batch<'_>, outs: &mut [&mut [f64]]) -> bool {
+    fn eval(&self, f: Function, batch: &Batch<'_>, outs: &mut [Vec<f64>]) -> bool {
         if !Self::sizes_ok(f, batch, outs) {
             return false;
         }
-        const fn m(i: usize, nv: usize) -> core::ops::Range<usize> {
-            i * nv * nv..(i + 1) * nv * nv
+        for (o, &matrix) in outs.iter_mut().zip(f.outputs()) {
+            o.reserve(batch.n * if matrix { NV * NV } else { NV });
         }
-        const fn g(i: usize, nv: usize) -> core::ops::Range<usize> {
-            i * nv..(i + 1) * nv
-        }
-        match (f, outs) {
-            (Function::MassMatrix, [a]) => Self::each(batch, |q, _, i| {
-                put_matrix(&D::mass_matrix(q), &mut a[m(i, NV)])
+        let mark: Vec<usize> = outs.iter().map(Vec::len).collect();
+        let ok = match (f, &mut *outs) {
+            (Function::MassMatrix, [a]) => {
+                Self::each(batch, |q, _| put_matrix(&D::mass_matrix(q), a))
+            }
+            (Function::CoriolisMatrix, [a]) => {
+                Self::each(batch, |q, v| put_matrix(&D::coriolis_matrix(q, v), a))
+            }
+            (Function::Gravity, [a]) => {
+                Self::each(batch, |q, _| a.extend_from_slice(D::gravity(q).as_slice()))
+            }
+            (Function::Momentum, [a]) => Self::each(batch, |q, v| {
+                a.extend_from_slice(D::momentum(q, v).as_slice())
             }),
-            (Function::CoriolisMatrix, [a]) => Self::each(batch, |q, v, i| {
-                put_matrix(&D::coriolis_matrix(q, v), &mut a[m(i, NV)])
+            (Function::ObserverVector, [a]) => Self::each(batch, |q, v| {
+                a.extend_from_slice(D::observer_vector(q, v).as_slice())
             }),
-            (Function::Gravity, [a]) => Self::each(batch, |q, _, i| {
-                a[g(i, NV)].copy_from_slice(D::gravity(q).as_slice())
-            }),
-            (Function::Momentum, [a]) => Self::each(batch, |q, v, i| {
-                a[g(i, NV)].copy_from_slice(D::momentum(q, v).as_slice())
-            }),
-            (Function::ObserverVector, [a]) => Self::each(batch, |q, v, i| {
-                a[g(i, NV)].copy_from_slice(D::observer_vector(q, v).as_slice())
-            }),
-            (Function::Bias, [a]) => Self::each(batch, |q, v, i| {
-                a[g(i, NV)].copy_from_slice(D::bias(q, v).as_slice())
-            }),
-            (Function::MassCoriolisGravity, [a, b, c]) => Self::each(batch, |q, v, i| {
+            (Function::Bias, [a]) => {
+                Self::each(batch, |q, v| a.extend_from_slice(D::bias(q, v).as_slice()))
+            }
+            (Function::MassCoriolisGravity, [a, b, c]) => Self::each(batch, |q, v| {
                 let (mm, cc, gg) = D::mass_coriolis_gravity(q, v);
-                put_matrix(&mm, &mut a[m(i, NV)]);
-                put_matrix(&cc, &mut b[m(i, NV)]);
-                c[g(i, NV)].copy_from_slice(gg.as_slice());
+                put_matrix(&mm, a);
+                put_matrix(&cc, b);
+                c.extend_from_slice(gg.as_slice());
             }),
             _ => false,
+        };
+        if !ok {
+            for (o, m) in outs.iter_mut().zip(mark) {
+                o.truncate(m);
+            }
         }
+        ok
     }
 
     fn time_rust_loop(&self, batch: &Batch<'_>, reps: usize) -> Option<Vec<f64>> {
         let mut states = Vec::with_capacity(batch.n);
-        let ok = Self::each(batch, |q, v, _| states.push((*q, *v)));
+        let ok = Self::each(batch, |q, v| states.push((*q, *v)));
         if !ok || batch.velocity.len() != batch.n * NV {
             return None;
         }

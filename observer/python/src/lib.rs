@@ -159,19 +159,8 @@ impl PyModel {
             .collect();
         let (batch, _) = check::validate(&self.shape, f, &inputs).map_err(value_error)?;
         let nv = self.shape.nv;
-        let nn = nv * nv;
-        // Exactly sized: zeroing fixed-size stack buffers of the largest model cost more than
-        // these three small allocations.
-        let (mut m, mut c, mut g) = match f.outputs() {
-            [true] => (vec![0.0; nn], Vec::new(), Vec::new()),
-            [false] => (Vec::new(), Vec::new(), vec![0.0; nv]),
-            _ => (vec![0.0; nn], vec![0.0; nn], vec![0.0; nv]),
-        };
-        let ok = match f.outputs() {
-            [true] => self.kernels.eval(f, &batch, &mut [&mut m]),
-            [false] => self.kernels.eval(f, &batch, &mut [&mut g]),
-            _ => self.kernels.eval(f, &batch, &mut [&mut m, &mut c, &mut g]),
-        };
+        let mut outs = vec![Vec::new(); f.outputs().len()];
+        let ok = self.kernels.eval(f, &batch, &mut outs);
         if !ok {
             return Err(value_error(
                 "internal error: the kernels refused the validated sizes",
@@ -183,13 +172,11 @@ impl PyModel {
             Ok(PyArray2::from_array(py, &view).into_any())
         };
         let vector = |a: &[f64]| PyArray1::from_slice(py, a).into_any();
-        match f.outputs() {
-            [true] => matrix(&m[..nn]),
-            [false] => Ok(vector(&g[..nv])),
-            _ => Ok(
-                PyTuple::new(py, [matrix(&m[..nn])?, matrix(&c[..nn])?, vector(&g[..nv])])?
-                    .into_any(),
-            ),
+        match (f.outputs(), outs.as_slice()) {
+            ([true], [m]) => matrix(m),
+            ([false], [g]) => Ok(vector(g)),
+            (_, [m, c, g]) => Ok(PyTuple::new(py, [matrix(m)?, matrix(c)?, vector(g)])?.into_any()),
+            _ => Err(value_error("internal error: output count")),
         }
     }
 
@@ -220,7 +207,7 @@ impl PyModel {
         let nv = shape.nv;
         let work = move || -> Result<(Option<usize>, Vec<Vec<f64>>), String> {
             let (batch, n) = check::validate(&shape, f, &inputs)?;
-            Ok((n, eval_owned(kernels, f, &batch, nv)?))
+            Ok((n, eval_owned(kernels, f, &batch)?))
         };
         let (n, outs) = py.detach(work).map_err(value_error)?;
         outputs(py, f, n, nv, outs)
@@ -231,15 +218,9 @@ fn eval_owned(
     kernels: &(dyn Kernels + Sync),
     f: Function,
     batch: &Batch<'_>,
-    nv: usize,
 ) -> Result<Vec<Vec<f64>>, String> {
-    let mut outs: Vec<Vec<f64>> = f
-        .outputs()
-        .iter()
-        .map(|&m| vec![0.0; batch.n * if m { nv * nv } else { nv }])
-        .collect();
-    let mut views: Vec<&mut [f64]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
-    if !kernels.eval(f, batch, &mut views) {
+    let mut outs = vec![Vec::new(); f.outputs().len()];
+    if !kernels.eval(f, batch, &mut outs) {
         return Err("internal error: the kernels refused the validated sizes".into());
     }
     Ok(outs)

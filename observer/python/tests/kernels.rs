@@ -108,14 +108,15 @@ fn eval(e: &generated::ModelEntry, f: Function, states: &[State]) -> Vec<Vec<f64
         theta: &th,
         velocity: if f.needs_velocity() { &v } else { &[] },
     };
+    let mut outs = vec![vec![f64::NAN]; f.outputs().len()];
+    assert!(k.eval(f, &batch, &mut outs));
     let nv = e.nv;
-    let mut outs: Vec<Vec<f64>> = f
-        .outputs()
-        .iter()
-        .map(|&m| vec![f64::NAN; states.len() * if m { nv * nv } else { nv }])
-        .collect();
-    let mut views: Vec<&mut [f64]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
-    assert!(k.eval(f, &batch, &mut views));
+    for (o, &m) in outs.iter_mut().zip(f.outputs()) {
+        // Appended after what was there.
+        assert!(o[0].is_nan());
+        o.remove(0);
+        assert_eq!(o.len(), states.len() * if m { nv * nv } else { nv });
+    }
     outs
 }
 
@@ -169,12 +170,21 @@ fn wrong_buffer_sizes_are_refused_without_panicking() {
         theta: &th,
         velocity: &[],
     };
-    let mut short = vec![0.0; 3];
-    assert!(!k.eval(Function::MassMatrix, &batch, &mut [short.as_mut_slice()]));
-    assert!(short.iter().all(|&x| x == 0.0));
+    // A velocity given to a function that takes none, a missing output, a short theta.
+    let v = [1.0, 2.0];
+    let with_v = Batch {
+        velocity: &v,
+        ..batch
+    };
+    let mut one = vec![Vec::new()];
+    assert!(!k.eval(Function::MassMatrix, &with_v, &mut one));
+    assert!(one[0].is_empty());
+    assert!(!k.eval(Function::MassCoriolisGravity, &with_v, &mut one));
     let batch2 = Batch { n: 2, ..batch };
-    let mut out = vec![0.0; 8];
-    assert!(!k.eval(Function::MassMatrix, &batch2, &mut [out.as_mut_slice()]));
+    assert!(!k.eval(Function::MassMatrix, &batch2, &mut one));
+    assert!(one[0].is_empty());
+    assert!(k.eval(Function::MassMatrix, &batch, &mut one));
+    assert_eq!(one[0].len(), 4);
     assert!(kernels("no_such_model").is_none());
 }
 
