@@ -19,7 +19,7 @@ use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn,
     PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyFileNotFoundError, PyImportError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyImportError, PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 use std::path::PathBuf;
@@ -205,23 +205,40 @@ impl PyModel {
         }
         let (shape, kernels) = (self.shape, self.kernels);
         let nv = shape.nv;
-        let work = move || -> Result<(Option<usize>, Vec<Vec<f64>>), String> {
-            let (batch, n) = check::validate(&shape, f, &inputs)?;
-            Ok((n, eval_owned(kernels, f, &batch)?))
+        let work = move || -> PyResult<(Option<usize>, Vec<Vec<f64>>)> {
+            let (batch, n) = check::validate(&shape, f, &inputs).map_err(value_error)?;
+            Ok((n, eval_owned(kernels, f, &batch, nv)?))
         };
-        let (n, outs) = py.detach(work).map_err(value_error)?;
+        let (n, outs) = py.detach(work)?;
         outputs(py, f, n, nv, outs)
     }
 }
 
+/// Evaluates a batch into new buffers. Their size is bounded only by memory: a batch whose
+/// outputs cannot be allocated raises MemoryError instead of aborting the process.
 fn eval_owned(
     kernels: &(dyn Kernels + Sync),
     f: Function,
     batch: &Batch<'_>,
-) -> Result<Vec<Vec<f64>>, String> {
-    let mut outs = vec![Vec::new(); f.outputs().len()];
+    nv: usize,
+) -> PyResult<Vec<Vec<f64>>> {
+    let mut outs = Vec::with_capacity(3);
+    for &matrix in f.outputs() {
+        let size = batch.n.checked_mul(if matrix { nv * nv } else { nv });
+        let mut o = Vec::new();
+        if size.is_none_or(|s| o.try_reserve_exact(s).is_err()) {
+            return Err(PyMemoryError::new_err(format!(
+                "{}: cannot allocate the output of a batch of {} states",
+                f.name(),
+                batch.n
+            )));
+        }
+        outs.push(o);
+    }
     if !kernels.eval(f, batch, &mut outs) {
-        return Err("internal error: the kernels refused the validated sizes".into());
+        return Err(value_error(
+            "internal error: the kernels refused the validated sizes",
+        ));
     }
     Ok(outs)
 }
