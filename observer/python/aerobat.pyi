@@ -5,7 +5,7 @@ raises FileNotFoundError). Batched calls release the GIL.
 """
 
 import os
-from typing import Any, Mapping, Union, final
+from typing import Any, Mapping, Optional, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -30,7 +30,8 @@ class Model:
     ``(theta, v)`` for a fixed base; ``mass_matrix`` and ``gravity`` take no v. Arrays are
     float64 and C-contiguous; a leading axis N makes a batch (every array then has it),
     evaluated with the GIL released. Results are new float64 arrays, (nv, nv) and (nv,), with
-    a leading N for a batch.
+    a leading N for a batch, or ``out=``: an existing array of the result's shape (a tuple of
+    three for ``mass_coriolis_gravity``), C-contiguous and writeable, filled and returned.
     """
 
     def __new__(cls, name: str) -> "Model":
@@ -56,19 +57,21 @@ class Model:
     @property
     def floating(self) -> bool:
         """True for a floating base (state ``(R, p, theta, v)``), False for a fixed one."""
-    def mass_matrix(self, *state: _Array) -> _Array:
+    def mass_matrix(self, *state: _Array, out: Optional[_Array] = None) -> _Array:
         """Mass matrix M(q): ``mass_matrix(R, p, theta)`` or ``mass_matrix(theta)``; (nv, nv)."""
-    def coriolis_matrix(self, *state: _Array) -> _Array:
+    def coriolis_matrix(self, *state: _Array, out: Optional[_Array] = None) -> _Array:
         """Coriolis matrix C(q, v), with Mdot = C + C^T; (nv, nv)."""
-    def gravity(self, *state: _Array) -> _Array:
+    def gravity(self, *state: _Array, out: Optional[_Array] = None) -> _Array:
         """Generalized gravity G(q): ``gravity(R, p, theta)`` or ``gravity(theta)``; (nv,)."""
-    def bias(self, *state: _Array) -> _Array:
+    def bias(self, *state: _Array, out: Optional[_Array] = None) -> _Array:
         """Bias forces C(q, v) v + G(q); (nv,)."""
-    def momentum(self, *state: _Array) -> _Array:
+    def momentum(self, *state: _Array, out: Optional[_Array] = None) -> _Array:
         """Generalized momentum M(q) v; (nv,)."""
-    def observer_vector(self, *state: _Array) -> _Array:
+    def observer_vector(self, *state: _Array, out: Optional[_Array] = None) -> _Array:
         """The momentum observer's drift term C^T(q, v) v - G(q); (nv,)."""
-    def mass_coriolis_gravity(self, *state: _Array) -> tuple[_Array, _Array, _Array]:
+    def mass_coriolis_gravity(
+        self, *state: _Array, out: Optional[tuple[_Array, _Array, _Array]] = None
+    ) -> tuple[_Array, _Array, _Array]:
         """``(M, C, G)`` in one fused pass."""
     def _time_rust_loop(self, *state: _Array, reps: int = 5) -> list[float]:
         """Benchmark support: seconds of each of ``reps`` runs of the plain Rust loop

@@ -82,6 +82,10 @@ pub trait Kernels {
     /// input has the wrong length or `outs` the wrong count; it never panics.
     fn eval(&self, f: Function, batch: &Batch<'_>, outs: &mut [Vec<f64>]) -> bool;
 
+    /// As [`Kernels::eval`], but writes into caller buffers of exactly `n` outputs each
+    /// (numpy's `out=`). Returns false, having written nothing, on any wrong length.
+    fn eval_into(&self, f: Function, batch: &Batch<'_>, outs: &mut [&mut [f64]]) -> bool;
+
     /// Benchmark support: the same states as `batch` built into typed configurations, then
     /// `reps` timed runs of the plain Rust loop `states.iter().map(mass_coriolis_gravity)
     /// .collect::<Vec<_>>()`; returns each run's seconds. None on a malformed batch.
@@ -123,11 +127,40 @@ impl<const NJ: usize> FromState for FixedConfig<NJ> {
 /// The typed kernels of one compiled model `D` with `NJ` joints and `NV` velocities.
 pub struct Typed<D, const NJ: usize, const NV: usize>(pub PhantomData<D>);
 
-/// Appends a matrix row-major (C order).
+/// Where the outputs of a batch go, state after state.
+trait Sink {
+    fn put(&mut self, values: &[f64]);
+}
+
+impl Sink for Vec<f64> {
+    #[inline(always)]
+    fn put(&mut self, values: &[f64]) {
+        self.extend_from_slice(values);
+    }
+}
+
+/// A caller's buffer, filled from the front (its length is checked before the batch runs).
+struct Cursor<'a, 'b> {
+    buf: &'a mut &'b mut [f64],
+    at: usize,
+}
+
+impl Sink for Cursor<'_, '_> {
+    #[inline(always)]
+    fn put(&mut self, values: &[f64]) {
+        let end = self.at + values.len();
+        if let Some(dst) = self.buf.get_mut(self.at..end) {
+            dst.copy_from_slice(values);
+        }
+        self.at = end;
+    }
+}
+
+/// Puts a matrix row-major (C order).
 #[inline(always)]
-fn put_matrix<const N: usize>(m: &SMatrix<f64, N, N>, out: &mut Vec<f64>) {
+fn put_matrix<const N: usize>(m: &SMatrix<f64, N, N>, out: &mut impl Sink) {
     // nalgebra is column-major: the transpose's column-major storage is m's row-major one.
-    out.extend_from_slice(m.transpose().as_slice());
+    out.put(m.transpose().as_slice());
 }
 
 impl<D, const NJ: usize, const NV: usize> Typed<D, NJ, NV>
@@ -135,14 +168,41 @@ where
     D: Dynamics<NV>,
     D::Config: FromState,
 {
-    fn sizes_ok(f: Function, batch: &Batch<'_>, outs: &[Vec<f64>]) -> bool {
+    fn sizes_ok(f: Function, batch: &Batch<'_>, outs: usize) -> bool {
         let n = batch.n;
         let floating = D::FLOATING;
         batch.theta.len() == n * NJ
             && batch.rotation.len() == if floating { 9 * n } else { 0 }
             && batch.position.len() == if floating { 3 * n } else { 0 }
             && batch.velocity.len() == if f.needs_velocity() { NV * n } else { 0 }
-            && outs.len() == f.outputs().len()
+            && outs == f.outputs().len()
+    }
+
+    /// The batch loop of `f`, monomorphized per model and per kind of sink.
+    fn run<S: Sink>(f: Function, batch: &Batch<'_>, outs: &mut [S]) -> bool {
+        match (f, outs) {
+            (Function::MassMatrix, [a]) => {
+                Self::each(batch, |q, _| put_matrix(&D::mass_matrix(q), a))
+            }
+            (Function::CoriolisMatrix, [a]) => {
+                Self::each(batch, |q, v| put_matrix(&D::coriolis_matrix(q, v), a))
+            }
+            (Function::Gravity, [a]) => Self::each(batch, |q, _| a.put(D::gravity(q).as_slice())),
+            (Function::Momentum, [a]) => {
+                Self::each(batch, |q, v| a.put(D::momentum(q, v).as_slice()))
+            }
+            (Function::ObserverVector, [a]) => {
+                Self::each(batch, |q, v| a.put(D::observer_vector(q, v).as_slice()))
+            }
+            (Function::Bias, [a]) => Self::each(batch, |q, v| a.put(D::bias(q, v).as_slice())),
+            (Function::MassCoriolisGravity, [a, b, c]) => Self::each(batch, |q, v| {
+                let (mm, cc, gg) = D::mass_coriolis_gravity(q, v);
+                put_matrix(&mm, a);
+                put_matrix(&cc, b);
+                c.put(gg.as_slice());
+            }),
+            _ => false,
+        }
     }
 
     /// Runs `body(config, v)` for every state, in order (v is zero when the function takes
@@ -174,46 +234,33 @@ where
     D::Config: FromState,
 {
     fn eval(&self, f: Function, batch: &Batch<'_>, outs: &mut [Vec<f64>]) -> bool {
-        if !Self::sizes_ok(f, batch, outs) {
+        if !Self::sizes_ok(f, batch, outs.len()) {
             return false;
         }
         for (o, &matrix) in outs.iter_mut().zip(f.outputs()) {
             o.reserve(batch.n * if matrix { NV * NV } else { NV });
         }
         let mark: Vec<usize> = outs.iter().map(Vec::len).collect();
-        let ok = match (f, &mut *outs) {
-            (Function::MassMatrix, [a]) => {
-                Self::each(batch, |q, _| put_matrix(&D::mass_matrix(q), a))
-            }
-            (Function::CoriolisMatrix, [a]) => {
-                Self::each(batch, |q, v| put_matrix(&D::coriolis_matrix(q, v), a))
-            }
-            (Function::Gravity, [a]) => {
-                Self::each(batch, |q, _| a.extend_from_slice(D::gravity(q).as_slice()))
-            }
-            (Function::Momentum, [a]) => Self::each(batch, |q, v| {
-                a.extend_from_slice(D::momentum(q, v).as_slice())
-            }),
-            (Function::ObserverVector, [a]) => Self::each(batch, |q, v| {
-                a.extend_from_slice(D::observer_vector(q, v).as_slice())
-            }),
-            (Function::Bias, [a]) => {
-                Self::each(batch, |q, v| a.extend_from_slice(D::bias(q, v).as_slice()))
-            }
-            (Function::MassCoriolisGravity, [a, b, c]) => Self::each(batch, |q, v| {
-                let (mm, cc, gg) = D::mass_coriolis_gravity(q, v);
-                put_matrix(&mm, a);
-                put_matrix(&cc, b);
-                c.extend_from_slice(gg.as_slice());
-            }),
-            _ => false,
-        };
+        let ok = Self::run(f, batch, outs);
         if !ok {
             for (o, m) in outs.iter_mut().zip(mark) {
                 o.truncate(m);
             }
         }
         ok
+    }
+
+    fn eval_into(&self, f: Function, batch: &Batch<'_>, outs: &mut [&mut [f64]]) -> bool {
+        let lengths = outs
+            .iter()
+            .zip(f.outputs())
+            .all(|(o, &matrix)| o.len() == batch.n * if matrix { NV * NV } else { NV });
+        if !Self::sizes_ok(f, batch, outs.len()) || !lengths {
+            return false;
+        }
+        let mut cursors: Vec<Cursor<'_, '_>> =
+            outs.iter_mut().map(|buf| Cursor { buf, at: 0 }).collect();
+        Self::run(f, batch, &mut cursors)
     }
 
     fn time_rust_loop(&self, batch: &Batch<'_>, reps: usize) -> Option<Vec<f64>> {

@@ -120,6 +120,7 @@ impl PyModel {
         py: Python<'py>,
         f: Function,
         state: &Bound<'py, PyTuple>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         check::count(&self.shape, f, state.len()).map_err(value_error)?;
         let names = check::fields(&self.shape, f);
@@ -130,7 +131,10 @@ impl PyModel {
         }
         // A batch has one more axis than a state's first array (R: 2, theta: 1).
         let first_ndim = if names[0] == "R" { 2 } else { 1 };
-        if arrays[0].ndim() == first_ndim + 1 {
+        let batched = arrays[0].ndim() == first_ndim + 1;
+        if let Some(out) = out {
+            self.call_out(py, f, names, &arrays, batched, out)
+        } else if batched {
             self.call_batch(py, f, names, &arrays)
         } else {
             self.call_single(py, f, &arrays)
@@ -178,6 +182,94 @@ impl PyModel {
             (_, [m, c, g]) => Ok(PyTuple::new(py, [matrix(m)?, matrix(c)?, vector(g)])?.into_any()),
             _ => Err(value_error("internal error: output count")),
         }
+    }
+
+    /// Into the caller's arrays (`out=`): inputs borrowed, outputs borrowed for writing,
+    /// without the GIL for a batch.
+    fn call_out<'py>(
+        &self,
+        py: Python<'py>,
+        f: Function,
+        names: &[&str],
+        arrays: &[&Bound<'py, PyArrayDyn<f64>>],
+        batched: bool,
+        out: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let count = f.outputs().len();
+        let objects: Vec<Bound<'py, PyAny>> = if count == 1 {
+            vec![out.clone()]
+        } else {
+            match out.cast::<PyTuple>() {
+                Ok(t) if t.len() == count => t.iter().collect(),
+                _ => {
+                    return Err(value_error(format!(
+                        "out: expected a tuple of {count} arrays, got {}",
+                        type_name(out)
+                    )));
+                }
+            }
+        };
+        let mut borrowed = Vec::with_capacity(arrays.len());
+        for (a, name) in arrays.iter().zip(names) {
+            borrowed.push(borrow(a, name)?);
+        }
+        let mut inputs = Vec::with_capacity(borrowed.len());
+        for (a, name) in borrowed.iter().zip(names) {
+            let data = a
+                .as_slice()
+                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
+            inputs.push(Input {
+                shape: a.shape(),
+                data,
+            });
+        }
+        let nv = self.shape.nv;
+        let lead: Option<usize> = if batched {
+            arrays[0].shape().first().copied()
+        } else {
+            None
+        };
+        let mut writers = Vec::with_capacity(count);
+        for (k, (obj, &matrix)) in objects.iter().zip(f.outputs()).enumerate() {
+            let label = if count == 1 {
+                "out".to_string()
+            } else {
+                format!("out[{k}]")
+            };
+            let a = float_array(obj, &label)?;
+            let mut want: Vec<usize> = lead.into_iter().collect();
+            want.extend(if matrix { vec![nv, nv] } else { vec![nv] });
+            if a.shape() != want.as_slice() {
+                return Err(value_error(format!(
+                    "{label}: expected shape {}, got {}",
+                    check::tuple(&want),
+                    check::tuple(a.shape())
+                )));
+            }
+            // Fails for a read-only array and for one that is also an input or another out.
+            writers.push(
+                a.try_readwrite()
+                    .map_err(|e| value_error(format!("{label}: {e}")))?,
+            );
+        }
+        let mut slices = Vec::with_capacity(count);
+        for w in writers.iter_mut() {
+            slices.push(
+                w.as_slice_mut()
+                    .map_err(|e| value_error(format!("out: {e}")))?,
+            );
+        }
+        let (shape, kernels) = (self.shape, self.kernels);
+        let mut work = move || -> Result<(), String> {
+            let (batch, _) = check::validate(&shape, f, &inputs)?;
+            if kernels.eval_into(f, &batch, &mut slices) {
+                Ok(())
+            } else {
+                Err("internal error: the kernels refused the validated sizes".into())
+            }
+        };
+        if batched { py.detach(work) } else { work() }.map_err(value_error)?;
+        Ok(out.clone())
     }
 
     /// A batch: the inputs are borrowed in place, validation and evaluation run with the GIL
@@ -349,73 +441,85 @@ impl PyModel {
     }
 
     /// Mass matrix M(q): `mass_matrix(R, p, theta)` or `mass_matrix(theta)`; (nv, nv).
-    #[pyo3(signature = (*state))]
+    ///
+    /// Every method takes `out=`: an existing array (a tuple of three for
+    /// `mass_coriolis_gravity`) of the result's shape, float64, C-contiguous and writeable,
+    /// that receives the result and is returned (numpy's convention; it saves the allocation
+    /// and the fresh memory of a new result).
+    #[pyo3(signature = (*state, out = None))]
     fn mass_matrix<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyTuple>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::MassMatrix, state)
+        self.call(py, Function::MassMatrix, state, out)
     }
 
     /// Coriolis matrix C(q, v), with Ṁ = C + Cᵀ; (nv, nv).
-    #[pyo3(signature = (*state))]
+    #[pyo3(signature = (*state, out = None))]
     fn coriolis_matrix<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyTuple>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::CoriolisMatrix, state)
+        self.call(py, Function::CoriolisMatrix, state, out)
     }
 
     /// Generalized gravity G(q): `gravity(R, p, theta)` or `gravity(theta)`; (nv,).
-    #[pyo3(signature = (*state))]
+    #[pyo3(signature = (*state, out = None))]
     fn gravity<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyTuple>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Gravity, state)
+        self.call(py, Function::Gravity, state, out)
     }
 
     /// Bias forces C(q, v) v + G(q); (nv,).
-    #[pyo3(signature = (*state))]
+    #[pyo3(signature = (*state, out = None))]
     fn bias<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyTuple>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Bias, state)
+        self.call(py, Function::Bias, state, out)
     }
 
     /// Generalized momentum M(q) v; (nv,).
-    #[pyo3(signature = (*state))]
+    #[pyo3(signature = (*state, out = None))]
     fn momentum<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyTuple>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Momentum, state)
+        self.call(py, Function::Momentum, state, out)
     }
 
     /// The momentum observer's drift term Cᵀ(q, v) v − G(q); (nv,).
-    #[pyo3(signature = (*state))]
+    #[pyo3(signature = (*state, out = None))]
     fn observer_vector<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyTuple>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::ObserverVector, state)
+        self.call(py, Function::ObserverVector, state, out)
     }
 
     /// `(M, C, G)` in one fused pass, sharing the kinematics the three have in common.
-    #[pyo3(signature = (*state))]
+    #[pyo3(signature = (*state, out = None))]
     fn mass_coriolis_gravity<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyTuple>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::MassCoriolisGravity, state)
+        self.call(py, Function::MassCoriolisGravity, state, out)
     }
 
     /// Benchmark support: times `reps` runs of the plain Rust loop over the same (batched)

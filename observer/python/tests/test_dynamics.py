@@ -259,3 +259,36 @@ def test_batched_calls_release_the_gil() -> None:
     # With the GIL held for the call, this thread could not run during it: one gap as long
     # as the call. Released, it keeps ticking through the call.
     assert gap < 0.5 * (end - start), (gap, end - start)
+
+
+def test_out_arrays_receive_the_results() -> None:
+    m = aerobat.Model("aerobat")
+    batch = states(m, 6, seed=5)
+    expected = m.mass_coriolis_gravity(*batch)
+    out = (np.full((6, 14, 14), np.nan), np.full((6, 14, 14), np.nan), np.full((6, 14), np.nan))
+    got = m.mass_coriolis_gravity(*batch, out=out)
+    assert got is out
+    for a, b in zip(out, expected):
+        assert a.tobytes() == b.tobytes()
+    g = np.empty((6, 14))
+    assert m.gravity(*batch[:3], out=g) is g and g.tobytes() == m.gravity(*batch[:3]).tobytes()
+    one = single(batch, 2)
+    b1 = np.empty(14)
+    assert m.bias(*one, out=b1) is b1 and b1.tobytes() == m.bias(*one).tobytes()
+    # Errors: shape, dtype, layout, read-only, aliasing an input, the tuple.
+    assert error(lambda: m.gravity(*batch[:3], out=np.empty((5, 14)))) == "out: expected shape (6, 14), got (5, 14)"
+    assert error(lambda: m.bias(*one, out=np.empty(14, dtype=np.float32))).startswith("field 'out': expected dtype float64")
+    assert error(lambda: m.bias(*one, out=np.empty((14, 2))[:, 0])).startswith("field 'out': array is not C-contiguous")
+    frozen = np.empty(14)
+    frozen.flags.writeable = False
+    assert error(lambda: m.bias(*one, out=frozen)).startswith("out: ")
+    v = one[3].copy()
+    assert error(lambda: m.momentum(one[0], one[1], one[2], v, out=v)).startswith("out: ")
+    assert np.array_equal(v, one[3])
+    assert error(lambda: m.mass_coriolis_gravity(*batch, out=out[0]))  # type: ignore[arg-type] == "out: expected a tuple of 3 arrays, got ndarray"
+    assert error(lambda: m.mass_coriolis_gravity(*batch, out=(out[0], out[0], out[2]))).startswith("out[1]: ")
+    assert error(lambda: m.mass_coriolis_gravity(*batch, out=(out[0], out[1], np.empty(14)))) == "out[2]: expected shape (6, 14), got (14,)"
+    # A bad state leaves out as it was.
+    g2 = np.zeros((6, 14))
+    assert error(lambda: m.gravity(*batch[:2], np.full((6, 8), np.inf), out=g2)).startswith("state 0: field 'theta'")
+    assert not g2.any()
