@@ -4,7 +4,7 @@ import json
 import threading
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -285,7 +285,8 @@ def test_out_arrays_receive_the_results() -> None:
     v = one[3].copy()
     assert error(lambda: m.momentum(one[0], one[1], one[2], v, out=v)).startswith("out: ")
     assert np.array_equal(v, one[3])
-    assert error(lambda: m.mass_coriolis_gravity(*batch, out=out[0]))  # type: ignore[arg-type] == "out: expected a tuple of 3 arrays, got ndarray"
+    not_a_tuple: Any = out[0]
+    assert error(lambda: m.mass_coriolis_gravity(*batch, out=not_a_tuple)) == "out: expected a tuple of 3 arrays, got ndarray"
     assert error(lambda: m.mass_coriolis_gravity(*batch, out=(out[0], out[0], out[2]))).startswith("out[1]: ")
     assert error(lambda: m.mass_coriolis_gravity(*batch, out=(out[0], out[1], np.empty(14)))) == "out[2]: expected shape (6, 14), got (14,)"
     # A bad state leaves out as it was.
