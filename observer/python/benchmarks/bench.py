@@ -87,11 +87,18 @@ def main() -> None:
     # The same at 1,000 states, where the outputs (3.2 MB) stay in the caches and the cost is
     # the evaluation rather than fresh memory.
     mid = batch(m, 1_000, seed=3)
-    py_mid, rust_mid = [], []
+    buffers = (np.empty((1_000, 14, 14)), np.empty((1_000, 14, 14)), np.empty((1_000, 14)))
+
+    def into_buffers(*state: Array) -> object:
+        return m.mass_coriolis_gravity(*state, out=buffers)
+
+    py_mid, py_out, rust_mid = [], [], []
     for _ in range(args.rounds):
         py_mid.append(per_call(m.mass_coriolis_gravity, mid, 50, 1))
+        py_out.append(per_call(into_buffers, mid, 50, 1))
         rust_mid.append(statistics.median(m._time_rust_loop(*mid, reps=50)))
     py_mid_med, rust_mid_med = statistics.median(py_mid), statistics.median(rust_mid)
+    py_out_med = statistics.median(py_out)
 
     small = batch(m, 64, seed=2)
     one = tuple(np.ascontiguousarray(a[0]) for a in small)
@@ -120,6 +127,8 @@ def main() -> None:
         "batched_1000_python_ns_per_state": 1e9 * py_mid_med / 1000,
         "batched_1000_rust_ns_per_state": 1e9 * rust_mid_med / 1000,
         "batched_1000_ratio": py_mid_med / rust_mid_med,
+        "batched_1000_out_python_ns_per_state": 1e9 * py_out_med / 1000,
+        "batched_1000_out_ratio": py_out_med / rust_mid_med,
         "single_call_python_ns": 1e9 * single_med,
         "rust_single_state_cold_ns": 1e9 * cold_med,
         "rust_ns_per_state_hot_64": 1e9 * hot_med,

@@ -115,24 +115,6 @@ pub struct Settings {
     pub smoothing: String,
 }
 
-impl Default for Settings {
-    /// The CLI's defaults (offline processing).
-    fn default() -> Self {
-        let o = Options::offline();
-        let window = match o.velocity {
-            Velocity::ZeroPhase { half_window_s } => half_window_s,
-            Velocity::Log => 0.0,
-        };
-        Settings {
-            mode: "loadcell".into(),
-            gain: o.gain,
-            velocity: "zero-phase".into(),
-            velocity_window: window,
-            smoothing: "zero-phase".into(),
-        }
-    }
-}
-
 fn options(s: &Settings) -> Result<(Mode, Options), Error> {
     let mode: Mode = s.mode.parse().map_err(invalid)?;
     if !(s.gain.is_finite() && s.gain > 0.0) {
