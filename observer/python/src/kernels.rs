@@ -129,13 +129,25 @@ pub struct Typed<D, const NJ: usize, const NV: usize>(pub PhantomData<D>);
 
 /// Where the outputs of a batch go, state after state.
 trait Sink {
+    /// Appends `values`.
     fn put(&mut self, values: &[f64]);
+    /// Appends `len` values written by `write` into the destination itself.
+    fn fill(&mut self, len: usize, write: impl FnOnce(&mut [f64]));
 }
 
 impl Sink for Vec<f64> {
     #[inline(always)]
     fn put(&mut self, values: &[f64]) {
         self.extend_from_slice(values);
+    }
+
+    #[inline(always)]
+    fn fill(&mut self, len: usize, write: impl FnOnce(&mut [f64])) {
+        let start = self.len();
+        self.resize(start + len, 0.0);
+        if let Some(dst) = self.get_mut(start..) {
+            write(dst);
+        }
     }
 }
 
@@ -154,13 +166,29 @@ impl Sink for Cursor<'_, '_> {
         }
         self.at = end;
     }
+
+    #[inline(always)]
+    fn fill(&mut self, len: usize, write: impl FnOnce(&mut [f64])) {
+        let end = self.at + len;
+        if let Some(dst) = self.buf.get_mut(self.at..end) {
+            write(dst);
+        }
+        self.at = end;
+    }
 }
 
 /// Puts a matrix row-major (C order).
 #[inline(always)]
 fn put_matrix<const N: usize>(m: &SMatrix<f64, N, N>, out: &mut impl Sink) {
-    // nalgebra is column-major: the transpose's column-major storage is m's row-major one.
-    out.put(m.transpose().as_slice());
+    // nalgebra is column-major: written transposed straight into the destination (through a
+    // temporary transpose it cost a third of the evaluation on Aerobat).
+    out.fill(N * N, |dst| {
+        for (i, row) in dst.chunks_exact_mut(N.max(1)).enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = m[(i, j)];
+            }
+        }
+    });
 }
 
 impl<D, const NJ: usize, const NV: usize> Typed<D, NJ, NV>
