@@ -92,11 +92,14 @@ def main() -> None:
     def into_buffers(*state: Array) -> object:
         return m.mass_coriolis_gravity(*state, out=buffers)
 
+    # Each call is timed on its own (about 1 ms), and the medians are taken over all calls: a
+    # round's total would carry every preemption of this shared machine.
     py_mid, py_out, rust_mid = [], [], []
     for _ in range(args.rounds):
-        py_mid.append(per_call(m.mass_coriolis_gravity, mid, 50, 1))
-        py_out.append(per_call(into_buffers, mid, 50, 1))
-        rust_mid.append(statistics.median(m._time_rust_loop(*mid, reps=50)))
+        for _ in range(50):
+            py_mid.append(per_call(m.mass_coriolis_gravity, mid, 1, 1))
+            py_out.append(per_call(into_buffers, mid, 1, 1))
+        rust_mid.extend(m._time_rust_loop(*mid, reps=50))
     py_mid_med, rust_mid_med = statistics.median(py_mid), statistics.median(rust_mid)
     py_out_med = statistics.median(py_out)
 
