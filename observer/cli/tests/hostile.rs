@@ -47,15 +47,7 @@ fn data() -> &'static Path {
     &DIR.get_or_init(|| {
         let d = tmp("data");
         let out = d.path().join("logs");
-        let o = run(&[
-            "generate",
-            "--out",
-            s(&out),
-            "--grid",
-            "f=3:wind=1,2:pitch=0",
-            "--seconds",
-            "0.2",
-        ]);
+        let o = generate(&out, "f=3:wind=1,2:pitch=0", "0.2");
         assert!(o.status.success(), "generate: {}", stderr(&o));
         (d, out)
     })
@@ -109,6 +101,19 @@ fn run_limited(args: &[&str], limit: Duration) -> Option<Output> {
         .spawn()
         .expect("spawn");
     wait_limited(child, limit)
+}
+
+/// `generate --out OUT --grid GRID --seconds SECONDS`.
+fn generate(out: &Path, grid: &str, seconds: &str) -> Output {
+    run(&[
+        "generate",
+        "--out",
+        s(out),
+        "--grid",
+        grid,
+        "--seconds",
+        seconds,
+    ])
 }
 
 /// `observe --log LOG --mode MODE --out OUT`.
@@ -428,15 +433,7 @@ fn peak_rss_kb(child: Child) -> (Output, u64) {
 fn item4_observe_memory_is_bounded_by_the_log_size() {
     let d = tmp("rss");
     let out = d.path().join("big");
-    let o = run(&[
-        "generate",
-        "--out",
-        s(&out),
-        "--grid",
-        "f=3:wind=1:pitch=0",
-        "--seconds",
-        "4",
-    ]);
+    let o = generate(&out, "f=3:wind=1:pitch=0", "4");
     assert!(o.status.success(), "{}", stderr(&o));
     let log = out.join("cond_000.csv");
     let size_kb = std::fs::metadata(&log).expect("log").len() / 1024;
@@ -533,15 +530,7 @@ fn item6_sigint_and_reruns_leave_no_temporary_or_stale_files() {
         .collect();
     assert!(hidden.is_empty(), "left behind: {hidden:?}");
     let small_grid = |out: &Path| {
-        let o = run(&[
-            "generate",
-            "--out",
-            s(out),
-            "--grid",
-            "f=3:wind=1,2:pitch=0",
-            "--seconds",
-            "0.05",
-        ]);
+        let o = generate(out, "f=3:wind=1,2:pitch=0", "0.05");
         assert!(o.status.success(), "{}", stderr(&o));
     };
 
@@ -676,15 +665,7 @@ fn item7_generate_rejects_repeated_keys_and_too_short_logs() {
     let o = run(&["generate", "--out", s(&out), "--grid", "f=3:f=4"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("given twice"), "{}", stderr(&o));
-    let o = run(&[
-        "generate",
-        "--out",
-        s(&out),
-        "--grid",
-        "f=3:wind=1:pitch=0",
-        "--seconds",
-        "1e-9",
-    ]);
+    let o = generate(&out, "f=3:wind=1:pitch=0", "1e-9");
     assert!(!o.status.success());
     assert!(
         stderr(&o).contains("fewer than 2 samples"),
