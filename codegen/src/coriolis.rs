@@ -3,7 +3,7 @@
 //! The structure follows Echeandia and Wensing's algorithm (the one behind Pinocchio's
 //! `computeCoriolisMatrix`): `C = Σ_b J_bᵀ (I_b J̇_b + B_b J_b)` with a per-body matrix B_b
 //! such that `B_b + B_bᵀ = İ_b`, summed over subtrees. B is chosen here so that C is exactly
-//! DESIGN §4's `C = Σ m J_cᵀ J̇_c + Wᵀ(I Ẇ − S(I ω) W)` (J_c: CoM velocity, world frame; W:
+//! observer/doc/DESIGN.md §4's `C = Σ m J_cᵀ J̇_c + Wᵀ(I Ẇ − S(I ω) W)` (J_c: CoM velocity, world frame; W:
 //! angular velocity, body frame), which the §4 trace ([`crate::trace`]) and the numeric
 //! reference also use.
 //!

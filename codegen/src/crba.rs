@@ -5,7 +5,7 @@
 //! the subtree rooted at the body b carrying the deeper column j. `G_j = Ic_b(j) S_j` is formed
 //! once per column (also used by [`crate::coriolis`]); each entry is one pairing with an
 //! ancestor column, so M costs O(N · depth) ≤ O(N²) operations, against O(N³) for the
-//! per-body sums of DESIGN §4.
+//! per-body sums of observer/doc/DESIGN.md §4.
 
 use crate::expr::{Arena, Id, ZERO};
 use crate::kinematics::{BodyFrames, Kinematics};

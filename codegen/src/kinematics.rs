@@ -131,7 +131,7 @@ impl Kinematics {
 /// Runs forward kinematics: rotations, origins, velocities and the columns S, Ṡ.
 ///
 /// With `with_u` false the base's linear velocity u is taken as zero. M, C, G and C v + G do
-/// not depend on ṗ_B (DESIGN §4's J_c and W depend on (R_B, θ) only, J̇_c, Ẇ and ω_F on
+/// not depend on ṗ_B (observer/doc/DESIGN.md §4's J_c and W depend on (R_B, θ) only, J̇_c, Ẇ and ω_F on
 /// (ω_B, θ̇) only, and a uniform translation changes no force), so their passes run without
 /// it; only the momentum and Cᵀv need it.
 pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics {

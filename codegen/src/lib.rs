@@ -4,7 +4,7 @@
 //! [`expr`] expression DAG ← [`recursive`] the recursive algorithms traced on symbolic scalars
 //! (one module each: [`spatial`] helpers, [`kinematics`], [`crba`], [`rnea`], [`coriolis`],
 //! [`momentum`]) → [`check`] identities at random states, and agreement with the independent
-//! [`trace`] of DESIGN §4's per-body sums → [`optimize`] algebraic factoring (verified) and
+//! [`trace`] of observer/doc/DESIGN.md §4's per-body sums → [`optimize`] algebraic factoring (verified) and
 //! dead-code removal → [`emit`] Rust source.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -123,7 +123,7 @@ impl From<model::ModelError> for Error {
 }
 
 /// Names and doc lines of the emitted functions, in emission order (the first six are the
-/// entry points of DESIGN/issue 2; the last two fuse them for callers that need several
+/// entry points; the last two fuse them for callers that need several
 /// outputs at once, sharing trigonometry and every common subexpression).
 pub const FUNCTIONS: [(&str, &str); 8] = [
     (

@@ -1,4 +1,4 @@
-//! Stage 4: trace the equations of motion of DESIGN §4 with symbolic scalars.
+//! Stage 4: trace the equations of motion of observer/doc/DESIGN.md §4 with symbolic scalars.
 //!
 //! The code below is an ordinary numeric algorithm (forward kinematics, body
 //! Jacobians, the sums M = Σ m JᵀJ + WᵀIW, C = Σ m JᵀJ̇ + Wᵀ(IẆ − S(Iω)W),

@@ -1,4 +1,4 @@
-//! Every rejection of DESIGN §3: the error names the file, the body/joint and the field.
+//! Every rejection of observer/doc/DESIGN.md §3: the error names the file, the body/joint and the field.
 
 use codegen::model::{ModelError, parse};
 use serde_json::{Value, json};

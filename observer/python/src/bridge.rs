@@ -6,9 +6,9 @@
 //! the `use` lines below change. Each function does what the matching CLI command does, with
 //! the same reader, the same validation and the same error messages.
 
+use learn::{Trained, features_from_log};
 use observer::estimate::{Mode, Options, Smoothing, Velocity, estimate_log};
 use observer::log::{Log, required_columns};
-use learn::{Trained, features_from_log};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
