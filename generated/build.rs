@@ -16,6 +16,7 @@ const RESERVED: &[&str] = &[
     "sin_cos",
     "write_matrix",
     "write_vector",
+    "model_file",
 ];
 
 fn write_if_changed(path: &Path, content: &str) -> Result<(), String> {
@@ -48,7 +49,10 @@ fn run() -> Result<(), String> {
     let mut names: Vec<(String, PathBuf)> = Vec::new();
     for path in &files {
         println!("cargo:rerun-if-changed={}", path.display());
-        let model = codegen::model::load(path).map_err(|e| e.to_string())?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let model =
+            codegen::model::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
         for w in &model.warnings {
             println!("cargo:warning={w}");
         }
@@ -71,6 +75,9 @@ fn run() -> Result<(), String> {
         write_if_changed(&out.join(format!("{}.rs", model.name)), &g.source)?;
         let report = serde_json::to_string_pretty(&g.report).map_err(|e| e.to_string())?;
         write_if_changed(&out.join(format!("{}.report.json", model.name)), &report)?;
+        // The exact file the code was compiled from, so that run-time readers of the
+        // description (simulator, reference, bench) cannot drift from the compiled dynamics.
+        write_if_changed(&out.join(format!("{}.model.json", model.name)), &text)?;
         names.push((model.name.clone(), path.clone()));
     }
     let mut reg =
@@ -78,7 +85,7 @@ fn run() -> Result<(), String> {
     for (n, path) in &names {
         let _ = writeln!(
             reg,
-            "/// Compiled dynamics of model `{n}` (from `models/{}`).\n#[allow(clippy::all, clippy::pedantic, unused, non_snake_case, missing_docs)]\npub mod {n} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{n}.rs\"));\n    /// The generator's report (operation counts, timings, check residuals) as JSON.\n    pub const REPORT_JSON: &str = include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.report.json\"));\n}}",
+            "/// Compiled dynamics of model `{n}` (from `models/{}`).\n#[allow(clippy::all, clippy::pedantic, unused, non_snake_case, missing_docs)]\npub mod {n} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{n}.rs\"));\n    /// The generator's report (operation counts, check residuals, cross-check) as JSON.\n    pub const REPORT_JSON: &str = include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.report.json\"));\n    /// The model file this module was compiled from, byte for byte.\n    pub const MODEL_JSON: &str = include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.model.json\"));\n}}",
             path.file_name()
                 .map(|f| f.to_string_lossy().into_owned())
                 .unwrap_or_default()
@@ -90,6 +97,16 @@ fn run() -> Result<(), String> {
         "static MODELS: [ModelEntry; {}] = [{}];",
         entries.len(),
         entries.join(", ")
+    );
+    let files: Vec<String> = names
+        .iter()
+        .map(|(n, _)| format!("(\"{n}\", {n}::MODEL_JSON)"))
+        .collect();
+    let _ = writeln!(
+        reg,
+        "static MODEL_FILES: [(&str, &str); {}] = [{}];",
+        files.len(),
+        files.join(", ")
     );
     write_if_changed(&out.join("models.rs"), &reg)
 }

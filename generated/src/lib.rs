@@ -122,6 +122,15 @@ pub fn model(name: &str) -> Option<&'static ModelEntry> {
     MODELS.iter().find(|m| m.name == name)
 }
 
+/// The model file that compiled model `name` was generated from, byte for byte (also
+/// `generated::NAME::MODEL_JSON`).
+pub fn model_file(name: &str) -> Option<&'static str> {
+    MODEL_FILES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+}
+
 /// `(sin x, cos x)`, inlined into the generated code.
 ///
 /// For |x| < 1e5 (every joint angle in practice): Cody–Waite reduction by π/2 and the

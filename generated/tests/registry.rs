@@ -72,3 +72,33 @@ fn sin_cos_is_accurate() {
         assert!(c.to_bits() == x.cos().to_bits() || (c - x.cos()).abs() < 1e-16 || c.is_nan());
     }
 }
+
+/// Each compiled model carries the file it was compiled from, byte for byte: the models
+/// directory is read here independently of the build script.
+#[test]
+fn every_model_embeds_its_source_file() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).expect("models/ is readable") {
+        let path = entry.expect("directory entry").path();
+        if path.extension().is_none_or(|x| x != "json") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).expect("model file is readable");
+        let value: serde_json::Value = serde_json::from_str(&text).expect("model file is JSON");
+        let name = value["name"].as_str().expect("model has a name");
+        assert_eq!(
+            generated::model_file(name),
+            Some(text.as_str()),
+            "{}",
+            path.display()
+        );
+        seen += 1;
+    }
+    assert_eq!(seen, models().len());
+    assert_eq!(generated::model_file("nope"), None);
+    assert_eq!(
+        generated::aerobat::MODEL_JSON,
+        generated::model_file("aerobat").unwrap_or("")
+    );
+}

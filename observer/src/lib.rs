@@ -49,9 +49,10 @@ impl From<&str> for Error {
     }
 }
 
-/// The Aerobat model file that `generated::aerobat` was compiled from, embedded in the binary
-/// (so that nothing looks for the models directory at run time).
-pub const AEROBAT_JSON: &str = include_str!("../../models/aerobat.json");
+/// The Aerobat model file that `generated::aerobat` was compiled from, embedded by
+/// `generated`'s build script (so that nothing looks for the models directory at run time, and
+/// the description cannot drift from the compiled code).
+pub const AEROBAT_JSON: &str = generated::aerobat::MODEL_JSON;
 
 /// Parses the embedded Aerobat model.
 pub fn aerobat_model() -> Result<model::Model, model::ModelError> {

@@ -9,27 +9,10 @@ use model::Model;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use rbd::reference::{Data, Reference, State};
 
-/// The shipped model files, embedded: `(name, JSON)` for every model in `models/`.
-const BUILTIN_FILES: [(&str, &str); 4] = [
-    ("aerobat", observer::AEROBAT_JSON),
-    ("chain12", include_str!("../../../models/chain12.json")),
-    (
-        "double_pendulum",
-        include_str!("../../../models/double_pendulum.json"),
-    ),
-    (
-        "rigid_body",
-        include_str!("../../../models/rigid_body.json"),
-    ),
-];
-
 /// The embedded model file of a built-in model (what `bench` and `dynamics` use without a
-/// source tree).
+/// source tree): the exact file `generated` compiled it from.
 pub fn builtin_model_file(name: &str) -> Option<&'static str> {
-    BUILTIN_FILES
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, t)| *t)
+    generated::model_file(name)
 }
 
 /// A model's dynamics, compiled or interpreted.
@@ -162,9 +145,8 @@ pub fn write_row_major(a: &DMatrix<f64>, out: &mut [f64]) {
 
 #[cfg(test)]
 mod tests {
-    /// Every compiled model has its file embedded, and the embedded file is the one it was
-    /// compiled from (same name and coordinates): a model added to `models/` without an
-    /// entry in `BUILTIN_FILES` fails here.
+    /// Every compiled model has its file embedded, and the embedded file describes it (same
+    /// name, size and coordinates).
     #[test]
     fn every_compiled_model_has_its_file_embedded() {
         for m in generated::models() {
