@@ -108,6 +108,14 @@ fn run() -> Result<(), String> {
         files.len(),
         files.join(", ")
     );
+    // Downstream crates that need per-model typed code (the Python bindings' kernels) expand
+    // it over this list instead of reading models/ again.
+    let idents: Vec<&str> = names.iter().map(|(n, _)| n.as_str()).collect();
+    let _ = writeln!(
+        reg,
+        "/// Expands `$callback! {{ NAME ... }}` with the module name of every compiled model.\n#[macro_export]\nmacro_rules! for_each_model {{\n    ($callback:ident) => {{ $callback! {{ {} }} }};\n}}",
+        idents.join(" ")
+    );
     write_if_changed(&out.join("models.rs"), &reg)
 }
 

@@ -312,14 +312,28 @@ where
     }
 }
 
-include!(concat!(env!("OUT_DIR"), "/typed.rs"));
+/// The per-model lookups, expanded over every compiled model (`generated::for_each_model!`).
+macro_rules! model_tables {
+    ($($n:ident)*) => {
+        /// `(total mass (kg), gravity (m/s², along −e3 of the world))` of compiled model `name`.
+        pub fn mass_and_gravity(name: &str) -> Option<(f64, f64)> {
+            match name {
+                $(stringify!($n) => Some((generated::$n::TOTAL_MASS, generated::$n::GRAVITY)),)*
+                _ => None,
+            }
+        }
 
-/// `(total mass (kg), gravity (m/s², along −e3 of the world))` of compiled model `name`.
-pub fn mass_and_gravity(name: &str) -> Option<(f64, f64)> {
-    constants(name)
+        /// The typed kernels of compiled model `name`, if there is one.
+        pub fn kernels(name: &str) -> Option<&'static (dyn Kernels + Sync)> {
+            match name {
+                $(stringify!($n) => Some(
+                    &Typed::<generated::$n::Model, { generated::$n::NJ }, { generated::$n::NV }>(
+                        core::marker::PhantomData,
+                    ),
+                ),)*
+                _ => None,
+            }
+        }
+    };
 }
-
-/// The typed kernels of compiled model `name`, if there is one.
-pub fn kernels(name: &str) -> Option<&'static (dyn Kernels + Sync)> {
-    typed(name)
-}
+generated::for_each_model!(model_tables);
