@@ -271,6 +271,13 @@ fn root_rules() {
         "joints",
         "root body cannot have joints",
     );
+    // An offset of the root would move the simulator's bodies but not the generator's.
+    let mut v = base();
+    v["bodies"][0]["origin"] = json!([0, 0, 0.1]);
+    expect(&reject(&v), "body 'root'", "origin", "base frame");
+    let mut v = base();
+    v["bodies"][0]["origin"] = json!([0, 0, 0]);
+    parse(&v.to_string(), FILE).expect("a zero root origin is accepted");
 }
 
 #[test]

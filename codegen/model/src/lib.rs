@@ -356,6 +356,15 @@ impl Parser<'_> {
             None => [0.0; 3],
             Some(_) => self.vec3(obj, &loc, "origin")?,
         };
+        // The root's frame is the base frame (p_B is its origin): an offset there would mean
+        // nothing to the generator and the reference, but would move the simulator's bodies.
+        if root && origin != [0.0; 3] {
+            return Err(self.err(
+                &loc,
+                "origin",
+                "the root body's frame is the base frame; omit 'origin' or make it [0, 0, 0]",
+            ));
+        }
         let mut joints = Vec::new();
         if let Some(jv) = obj.get("joints") {
             let arr = jv
