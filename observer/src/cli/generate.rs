@@ -27,6 +27,11 @@ pub struct Args {
     /// Simulate free flight instead of the tethered rig (no load cell columns).
     #[arg(long)]
     pub free_flight: bool,
+    /// Off-grid scenario: `gust` (true wind 0.5 → 2 m/s and back at 0.5 Hz around the logged
+    /// wind), `damaged-wing` (left plates −20 % area), `wing-mass` (1 g unknown point mass at
+    /// the left wing's centre) or `nominal` (default: the model's `rig.scenario`, else nominal).
+    #[arg(long)]
+    pub scenario: Option<crate::sim::scenario::Scenario>,
     /// Model file with the Aerobat's dynamics and its own gait/aero/rig/sensors sections
     /// (default: the built-in models/aerobat.json).
     #[arg(long)]
@@ -53,6 +58,9 @@ pub fn run(args: Args) -> CliResult {
         opts.seed = seed;
     }
     opts.noise_free = args.noise_free;
+    if let Some(s) = args.scenario {
+        opts.scenario = s;
+    }
     if args.free_flight {
         opts.rig = RigKind::Free;
     }

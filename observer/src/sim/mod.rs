@@ -31,10 +31,11 @@
 
 pub mod kinematics;
 pub mod rig;
+pub mod scenario;
 
 pub use rig::{
     BoxError, GenerateOptions, Grid, Manifest, ManifestEntry, RigConfig, aerobat_model,
-    generate_grid, generate_grid_with, log_columns, simulate_log,
+    generate_grid, generate_grid_with, log_columns, simulate_log, simulate_scenario_log,
 };
 
 use crate::aero::{Aero, AeroData, Wrench};
@@ -236,6 +237,8 @@ pub struct Simulator<D, const NJ: usize, const NV: usize> {
     frames: Frames,
     aero_data: AeroData,
     tau_aero: Vec<f64>,
+    /// Off-grid scenario terms (gust, point mass); none on the nominal rig.
+    scenario: scenario::Physics,
     _model: std::marker::PhantomData<D>,
 }
 
@@ -336,6 +339,7 @@ where
             frames: kin.frames(),
             aero_data: aero.data(),
             tau_aero: vec![0.0; NV],
+            scenario: scenario::Physics::default(),
             kin,
             aero,
             _model: std::marker::PhantomData,
@@ -347,9 +351,19 @@ where
         &self.aero
     }
 
-    fn eval(&mut self, s: &State<NJ, NV>, wind: f64, aero_on: bool) -> Eval<NV> {
-        let m = D::mass_matrix(&s.q);
-        let b = D::bias(&s.q, &s.v);
+    /// Applies a scenario's gust and point mass ([`scenario::Scenario::physics`]) to every
+    /// later run.
+    pub fn set_scenario(&mut self, physics: scenario::Physics) {
+        self.scenario = physics;
+    }
+
+    fn eval(&mut self, s: &State<NJ, NV>, t: f64, nominal_wind: f64, aero_on: bool) -> Eval<NV> {
+        let mut m = D::mass_matrix(&s.q);
+        let mut b = D::bias(&s.q, &s.v);
+        if let Some(pm) = self.scenario.mass.as_mut() {
+            pm.add_to(&s.q, &s.v, &mut m, &mut b);
+        }
+        let wind = self.scenario.wind(nominal_wind, t);
         let mut tau_aero = SVector::zeros();
         let mut aero = Wrench::default();
         if aero_on {
@@ -470,7 +484,7 @@ where
                 }
             }
             gait.eval(t, &mut des_q, &mut des_qd, &mut des_qdd);
-            let e1 = self.eval(&s, wind, opts.aero);
+            let e1 = self.eval(&s, t, wind, opts.aero);
             let tau_m = Self::control(rig, &e1, &opts.gains, &s, (&des_q, &des_qd, &des_qdd))
                 .ok_or_else(|| diverged(k))?;
             let mut applied = ext;
@@ -524,15 +538,15 @@ where
             };
             let d1 = deriv(&s, &Vector3::zeros(), &a1);
             let (s2, xi2) = stage(&s, &d1, 0.5);
-            let e2 = self.eval(&s2, wind, opts.aero);
+            let e2 = self.eval(&s2, t + 0.5 * h, wind, opts.aero);
             let a2 = Self::accel(rig, &e2, &(applied + e2.tau_aero)).ok_or_else(|| diverged(k))?;
             let d2 = deriv(&s2, &xi2, &a2);
             let (s3, xi3) = stage(&s, &d2, 0.5);
-            let e3 = self.eval(&s3, wind, opts.aero);
+            let e3 = self.eval(&s3, t + 0.5 * h, wind, opts.aero);
             let a3 = Self::accel(rig, &e3, &(applied + e3.tau_aero)).ok_or_else(|| diverged(k))?;
             let d3 = deriv(&s3, &xi3, &a3);
             let (s4, xi4) = stage(&s, &d3, 1.0);
-            let e4 = self.eval(&s4, wind, opts.aero);
+            let e4 = self.eval(&s4, t + h, wind, opts.aero);
             let a4 = Self::accel(rig, &e4, &(applied + e4.tau_aero)).ok_or_else(|| diverged(k))?;
             let d4 = deriv(&s4, &xi4, &a4);
             let sixth = h / 6.0;

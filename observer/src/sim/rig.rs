@@ -1,6 +1,7 @@
 //! Synthetic experiments: one simulated condition → one log (DESIGN §6), and the whole grid →
 //! a directory of logs plus `manifest.json`.
 
+use super::scenario::Scenario;
 use super::{Condition, RigKind, SimError, SimOptions, Simulator, SineGait};
 use crate::log::{Log, TRUTH_COLUMNS, required_columns};
 use crate::sensors::{JointEncoders, SensorConfig, rng};
@@ -177,7 +178,24 @@ pub fn simulate_log<D, const NJ: usize, const NV: usize>(
 where
     D: Dynamics<NV, Config = FloatingConfig<NJ>>,
 {
-    let mut sim = Simulator::<D, NJ, NV>::new(model)?;
+    simulate_scenario_log::<D, NJ, NV>(model, cond, opts, sensors, stream, &Scenario::Nominal)
+}
+
+/// [`simulate_log`] in an off-grid [`Scenario`]: the simulator runs the scenario's model and
+/// physics; the log's columns (and its `wind_mps`, the nominal wind) are as on the nominal rig.
+pub fn simulate_scenario_log<D, const NJ: usize, const NV: usize>(
+    model: &Model,
+    cond: &Condition,
+    opts: &SimOptions,
+    sensors: &SensorConfig,
+    stream: u64,
+    scenario: &Scenario,
+) -> Result<Log, BoxError>
+where
+    D: Dynamics<NV, Config = FloatingConfig<NJ>>,
+{
+    let mut sim = Simulator::<D, NJ, NV>::new(&scenario.apply_to_model(model)?)?;
+    sim.set_scenario(scenario.physics(model)?);
     let gait = SineGait::from_model(model, cond.freq_hz).map_err(SimError)?;
     let cols = log_columns(model, opts.rig);
     let mut log = Log::new(cols);
@@ -250,6 +268,10 @@ pub struct GenerateOptions {
     pub rig: RigKind,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// Off-grid scenario (default: the model's `rig.scenario`, else nominal).
+    pub scenario: Scenario,
+    /// An explicit list of conditions to simulate instead of the grid's product.
+    pub conditions: Option<Vec<Condition>>,
 }
 
 impl GenerateOptions {
@@ -266,6 +288,8 @@ impl GenerateOptions {
             noise_free: false,
             rig: RigKind::Tethered,
             progress: true,
+            scenario: Scenario::from_model(model)?,
+            conditions: None,
         })
     }
 }
@@ -302,8 +326,15 @@ pub struct Manifest {
     pub seconds: f64,
     /// Whether the sensors were ideal.
     pub noise_free: bool,
+    /// The scenario ([`Scenario::name`]); `nominal` when absent.
+    #[serde(default = "nominal_name")]
+    pub scenario: String,
     /// The conditions, in id order.
     pub conditions: Vec<ManifestEntry>,
+}
+
+fn nominal_name() -> String {
+    Scenario::Nominal.name().into()
 }
 
 impl Manifest {
@@ -333,7 +364,10 @@ pub fn generate_grid_with<D, const NJ: usize, const NV: usize>(
 where
     D: Dynamics<NV, Config = FloatingConfig<NJ>>,
 {
-    let conds = opts.grid.conditions();
+    let conds = opts
+        .conditions
+        .clone()
+        .unwrap_or_else(|| opts.grid.conditions());
     if conds.is_empty() {
         return Err("the grid has no conditions".into());
     }
@@ -368,8 +402,15 @@ where
         .par_iter()
         .enumerate()
         .map(|(id, c)| -> Result<ManifestEntry, BoxError> {
-            let log = simulate_log::<D, NJ, NV>(model, c, &sim_opts, &sensors, id as u64)
-                .map_err(|e| format!("condition {id} ({c:?}): {e}"))?;
+            let log = simulate_scenario_log::<D, NJ, NV>(
+                model,
+                c,
+                &sim_opts,
+                &sensors,
+                id as u64,
+                &opts.scenario,
+            )
+            .map_err(|e| format!("condition {id} ({c:?}): {e}"))?;
             let file = format!("cond_{id:03}.csv");
             let path = opts.out_dir.join(&file);
             log.write_atomic(&path)
@@ -396,6 +437,7 @@ where
         sample_rate_hz: opts.rate_hz,
         seconds: opts.seconds,
         noise_free: opts.noise_free,
+        scenario: opts.scenario.name().into(),
         conditions: entries,
     };
     let path = opts.out_dir.join("manifest.json");
