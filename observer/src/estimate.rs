@@ -195,6 +195,10 @@ pub struct Estimate {
     /// Aerodynamic torque about the body origin, body frame (N·m); NaN where a mode has no
     /// torque (Joints).
     pub torque: Vec<[f64; 3]>,
+    /// The observer's residual r (after the smoothing) at every sample, row-major, `nv` values
+    /// per sample: the estimated external generalized force (its joint rows feed
+    /// [`crate::regression::hybrid`]).
+    pub residual: Vec<f64>,
 }
 
 /// Runs the observer over a log of the Aerobat (the compiled `generated::aerobat` model).
@@ -376,6 +380,14 @@ impl CopFit {
         })
     }
 
+    /// Per side: its coordinates (root to wing) and the bodies of its plates, in fit order.
+    pub fn side_layout(&self) -> Vec<(Vec<usize>, Vec<usize>)> {
+        self.sides
+            .iter()
+            .map(|s| (s.coords.clone(), s.plates.iter().map(|p| p.body).collect()))
+            .collect()
+    }
+
     /// Every plate's body and centre of pressure in that body's frame, side by side.
     pub fn centres(&self) -> Vec<(usize, Vector3<f64>)> {
         self.sides
@@ -546,6 +558,7 @@ where
         t: t.to_vec(),
         force: Vec::with_capacity(n),
         torque: Vec::with_capacity(n),
+        residual: residuals.iter().flat_map(|r| r.iter().copied()).collect(),
     };
     for (k, r) in residuals.iter().enumerate() {
         match cop.as_mut() {

@@ -16,6 +16,7 @@ pub mod adam;
 pub mod dataset;
 pub mod features;
 pub mod file;
+pub mod hybrid;
 pub mod mlp;
 pub mod norm;
 pub mod split;
