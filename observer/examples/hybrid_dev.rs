@@ -23,7 +23,7 @@ fn select(inp: &HybridInputs, idx: &[usize]) -> HybridInputs {
     HybridInputs {
         sides: s, joints: j, plates: p,
         t: pick(&inp.t, 1), freq_hz: pick(&inp.freq_hz, 1), pitch_deg: pick(&inp.pitch_deg, 1), wind_mps: pick(&inp.wind_mps, 1),
-        residual: pick(&inp.residual, s * j), q: pick(&inp.q, s * j), qd: pick(&inp.qd, s * j), dirs: pick(&inp.dirs, s * p * 6),
+        residual: pick(&inp.residual, s * j), q: pick(&inp.q, s * j), qd: pick(&inp.qd, s * j), dirs: pick(&inp.dirs, s * p * 6), cop: pick(&inp.cop, s * 3),
     }
 }
 
@@ -56,6 +56,15 @@ fn nrmse(pred: &[[f64; 3]], truth: &[[f64; 3]], from: usize) -> ([f64; 3], [f64;
 fn main() {
     let root = Path::new("/tmp/h14");
     let model = observer::sim::aerobat_model().unwrap();
+    if !root.join("damaged-wing/manifest.json").exists() {
+        let s = Scenario::DAMAGED_WING;
+        let mut g = GenerateOptions::from_model(&model, root.join(s.name())).unwrap();
+        g.progress = false;
+        g.scenario = s;
+        g.seconds = 2.25;
+        g.conditions = Some(scenario_conditions(&s, false));
+        generate_grid(&model, &g).unwrap();
+    }
     if !root.join("logs/manifest.json").exists() {
         let mut g = GenerateOptions::from_model(&model, root.join("logs")).unwrap();
         g.progress = false;
@@ -95,7 +104,14 @@ fn main() {
         ("affine", Head::Affine, InputGroups::HYBRID, false),
         ("no_residual", Head::Direct, InputGroups::HYBRID, false),
         ("no_phase", Head::Linear, InputGroups { phase: false, ..InputGroups::HYBRID }, false),
-        ("no_cond", Head::Linear, InputGroups { conditions: false, ..InputGroups::HYBRID }, false),
+        ("no_cond", Head::Linear, InputGroups { conditions: false, wind: false, ..InputGroups::HYBRID }, false),
+        ("cop_corr", Head::CopCorrection, InputGroups::HYBRID, false),
+        ("cop_corr_causal", Head::CopCorrection, InputGroups::HYBRID, true),
+        ("cop_corr_nocond", Head::CopCorrection, InputGroups { conditions: false, wind: false, ..InputGroups::HYBRID }, false),
+        ("lin_nowind", Head::Linear, InputGroups { wind: false, ..InputGroups::HYBRID }, false),
+        ("lin_nowind_causal", Head::Linear, InputGroups { wind: false, ..InputGroups::HYBRID }, true),
+        ("cop_nowind", Head::CopCorrection, InputGroups { wind: false, ..InputGroups::HYBRID }, false),
+        ("cop_nowind_causal", Head::CopCorrection, InputGroups { wind: false, ..InputGroups::HYBRID }, true),
         ("direct_map", Head::Direct, InputGroups { residual: true, ..InputGroups::HYBRID }, false),
     ];
     let only: Option<Vec<String>> = args.get(2).map(|s| s.split(',').map(String::from).collect());
@@ -123,7 +139,7 @@ fn main() {
         let m = train_hybrid(&logs, &cfg, None).unwrap();
         let secs = t.elapsed().as_secs_f64();
         let mut line = format!("{name} ({secs:.1}s, loss {:.3e}):", m.info.loss_history.last().unwrap());
-        let mut eval = |cs: &Vec<C>| {
+        let eval = |cs: &Vec<C>| {
             let mut all: Vec<[f64;3]> = vec![]; let mut tr: Vec<[f64;3]> = vec![];
             for c in cs { let p = m.predict(if causal { &c.cau } else { &c.off }).unwrap(); all.extend(p.into_iter().skip(warm)); tr.extend(c.truth.iter().skip(warm)); }
             nrmse(&all, &tr, 0).0

@@ -396,6 +396,25 @@ impl CopFit {
             .collect()
     }
 
+    /// [`CopFit::fit`] side by side: each side's force (world), in [`CopFit::side_layout`]
+    /// order, written to `out`.
+    pub fn fit_sides(
+        &mut self,
+        rotation: &Matrix3<f64>,
+        position: &Vector3<f64>,
+        joints: &[f64],
+        v: &[f64],
+        tau_joints: &[f64],
+        out: &mut Vec<Vector3<f64>>,
+    ) {
+        self.kin
+            .update(&mut self.frames, rotation, position, joints, v);
+        out.clear();
+        for s in &self.sides {
+            out.push(fit_side(&self.kin, &self.frames, s, tau_joints));
+        }
+    }
+
     /// Total force (world) of the per-side least-squares fit to the joint torques `tau_joints`
     /// (one per coordinate) at configuration (R_B, p_B, θ) and velocity v.
     pub fn fit(

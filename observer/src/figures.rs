@@ -152,6 +152,52 @@ pub fn render_force_figure(axis_label: &str, data: &FigureData) -> Result<String
     Ok(svg)
 }
 
+/// Renders a figure with any number of series (label, values, colour) over `data.x_percent`
+/// (the three fixed series of `data` are ignored), writing it to `path` atomically; used by
+/// the scenario figure that shows every estimator.
+pub fn series_figure(
+    path: &Path,
+    axis_label: &str,
+    data: &FigureData,
+    series: &[(&str, &Vec<f64>, RGBColor)],
+) -> Result<(), FigureError> {
+    let file = path.display().to_string();
+    let fail = |message: String| FigureError {
+        file: file.clone(),
+        message,
+    };
+    let x = &data.x_percent;
+    if x.is_empty() || x.iter().any(|v| !v.is_finite()) || x.windows(2).any(|w| w[1] < w[0]) {
+        return Err(fail("x_percent must be non-empty, finite and non-decreasing".into()));
+    }
+    for (label, values, _) in series {
+        if values.len() != x.len() || values.iter().any(|v| !v.is_finite()) {
+            return Err(fail(format!(
+                "series '{label}' must have {} finite values",
+                x.len()
+            )));
+        }
+    }
+    let (x0, x1) = (
+        (x[0].min(0.0) / 10.0).floor() * 10.0,
+        ((x[x.len() - 1].max(0.0) / 10.0).ceil() * 10.0).max(10.0),
+    );
+    let (y0, y1) = y_range(series.iter().flat_map(|(_, v, _)| v.iter().copied()));
+    let title = data
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{axis_label} over two wingbeats"));
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        draw(&root, &title, axis_label, data, series, (x0, x1), (y0, y1))
+            .map_err(|e| fail(format!("cannot draw: {e}")))?;
+        root.present()
+            .map_err(|e| fail(format!("cannot draw: {e}")))?;
+    }
+    crate::log::write_atomic(path, svg.as_bytes()).map_err(|e| fail(format!("cannot write: {e}")))
+}
+
 /// The y range covering all values with a 5 % margin (a unit-free fallback when flat or empty).
 fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);

@@ -158,6 +158,10 @@ pub struct Timings {
     pub train: f64,
     /// Scoring and figures.
     pub evaluate: f64,
+    /// Training the hybrid estimators (main, causal and the ablation's variants).
+    pub train_hybrid: f64,
+    /// Generating, observing and scoring the off-grid scenarios, and their figure.
+    pub scenarios: f64,
     /// Whole run.
     pub total: f64,
 }
@@ -177,6 +181,10 @@ pub struct Report {
     /// is the binned conditional mean of each target given the paper's features, fitted on
     /// the held-out samples themselves ([`binned_mean`]).
     pub floors: BTreeMap<String, Scores>,
+    /// Scores of every estimator on each off-grid scenario (scenario → estimator → scores).
+    pub scenarios: BTreeMap<String, BTreeMap<String, Scores>>,
+    /// The hybrid's ablation: variant → data set (`nominal` or a scenario) → scores.
+    pub ablation: BTreeMap<String, BTreeMap<String, Scores>>,
     /// The paper's numbers.
     pub paper: Paper,
     /// Stage timings (s).
@@ -444,6 +452,8 @@ mod tests {
             sample_rate_hz: 7000.0,
             estimators,
             floors: BTreeMap::new(),
+            scenarios: BTreeMap::new(),
+            ablation: BTreeMap::new(),
             paper: Paper::default(),
             timings_s: Timings::default(),
             figures: vec![],

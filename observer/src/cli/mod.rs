@@ -4,6 +4,7 @@ pub mod bench;
 pub mod codegen;
 pub mod dynamics;
 pub mod generate;
+mod hybrid_study;
 pub mod observe;
 pub mod predict;
 pub mod reproduce;

@@ -53,16 +53,18 @@ pub struct Args {
 const FLOOR_BINS: usize = 64;
 
 /// Everything the study keeps of one condition after reading its log.
-struct Condition {
-    entry: ManifestEntry,
-    t: Vec<f64>,
-    truth: Vec<[f64; 3]>,
-    measured: Vec<[f64; 3]>,
+pub(super) struct Condition {
+    pub(super) entry: ManifestEntry,
+    pub(super) t: Vec<f64>,
+    pub(super) truth: Vec<[f64; 3]>,
+    pub(super) measured: Vec<[f64; 3]>,
     /// The real-time load-cell observer (causal, logged velocities).
-    causal: Vec<[f64; 3]>,
-    joints: Vec<[f64; 3]>,
-    paper: Features,
-    phase: Features,
+    pub(super) causal: Vec<[f64; 3]>,
+    pub(super) joints: Vec<[f64; 3]>,
+    pub(super) paper: Features,
+    pub(super) phase: Features,
+    /// The hybrid estimator's inputs.
+    pub(super) hybrid: super::hybrid_study::HybridData,
 }
 
 /// Runs `aerobat reproduce`.
@@ -113,12 +115,15 @@ pub fn run(args: Args) -> CliResult {
         estimate::DEFAULT_GAIN
     );
     let t0 = Instant::now();
+    let ids: Vec<usize> = manifest.conditions.iter().map(|c| c.id).collect();
+    let (train_ids, test_ids) = regression::split_conditions(&ids, 0.2, args.seed);
     let bar = progress(manifest.conditions.len(), "observe");
     let conditions: Vec<Condition> = manifest
         .conditions
         .par_iter()
         .map(|entry| {
-            let c = observe_condition(&gen_opts.out_dir, entry, &est_opts);
+            let training = train_ids.contains(&entry.id);
+            let c = observe_condition(&gen_opts.out_dir, entry, &est_opts, training);
             bar.inc(1);
             c
         })
@@ -127,8 +132,6 @@ pub fn run(args: Args) -> CliResult {
     timings.observe = t0.elapsed().as_secs_f64();
 
     // 3. Train on the training conditions, with the measured force as the target.
-    let ids: Vec<usize> = conditions.iter().map(|c| c.entry.id).collect();
-    let (train_ids, test_ids) = regression::split_conditions(&ids, 0.2, args.seed);
     let t0 = Instant::now();
     let mut trained = BTreeMap::new();
     for (name, set) in [
@@ -171,16 +174,42 @@ pub fn run(args: Args) -> CliResult {
         trained.insert(name, model);
     }
     timings.train = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "[3/4] train the hybrid, its real-time variant and the ablation ({} variants)",
+        super::hybrid_study::VARIANTS.len()
+    );
+    let t0 = Instant::now();
+    let hybrids = super::hybrid_study::train(
+        &conditions,
+        &train_ids,
+        args.seed,
+        args.epochs.or(args.quick.then_some(10)),
+    )?;
+    timings.train_hybrid = t0.elapsed().as_secs_f64();
 
     // 4. Evaluate every estimator on the same held-out samples.
     eprintln!("[4/4] evaluate on {} held-out conditions", test_ids.len());
     let t0 = Instant::now();
     let mut acc: BTreeMap<&str, (ErrorAccumulator, ErrorAccumulator)> = BTreeMap::new();
     let mut predictions: BTreeMap<(usize, &str), Vec<[f64; 3]>> = BTreeMap::new();
+    let mut ablation = super::hybrid_study::Pool::default();
     for c in conditions.iter().filter(|c| test_ids.contains(&c.entry.id)) {
         let paper = trained["regression_paper"].predict_batch(&c.paper)?;
         let phase = trained["regression_phase"].predict_batch(&c.phase)?;
         let first = first_after(&c.t, args.warmup);
+        for (name, p) in hybrids.predict(c)? {
+            if name == "hybrid" || name == "hybrid_causal" {
+                let (vs_truth, vs_measured) = acc.entry(name).or_default();
+                let samples = p.iter().zip(&c.truth).zip(&c.measured).skip(first);
+                for ((e, truth), measured) in samples {
+                    vs_truth.add(e, truth);
+                    vs_measured.add(e, measured);
+                }
+            }
+            if name != "hybrid_causal" {
+                ablation.add(name, &p, c, first);
+            }
+        }
         for (name, est) in [
             ("observer_loadcell", &c.measured),
             ("observer_joints", &c.joints),
@@ -252,6 +281,25 @@ pub fn run(args: Args) -> CliResult {
         args.warmup,
     )?;
     timings.evaluate = t0.elapsed().as_secs_f64();
+
+    // 5. Off-grid scenarios: every estimator on conditions no training set contains.
+    eprintln!("[5/5] scenarios: {:?}", crate::sim::scenario::Scenario::OFF_GRID.map(|s| s.name()));
+    let t0 = Instant::now();
+    let scen = super::hybrid_study::scenarios(
+        &args.out,
+        &gen_opts,
+        args.quick,
+        args.warmup,
+        &est_opts,
+        &trained,
+        &hybrids,
+        &gait,
+    )?;
+    let mut ablation_scores = scen.ablation;
+    ablation_scores.insert("nominal".into(), ablation.scores());
+    let mut figures = figures;
+    figures.extend(scen.figures);
+    timings.scenarios = t0.elapsed().as_secs_f64();
     timings.total = start.elapsed().as_secs_f64();
 
     let mut settings = BTreeMap::new();
@@ -300,6 +348,8 @@ pub fn run(args: Args) -> CliResult {
         sample_rate_hz: manifest.sample_rate_hz,
         estimators,
         floors,
+        scenarios: scen.scores,
+        ablation: ablation_scores,
         paper: Paper::default(),
         timings_s: timings,
         figures,
@@ -311,11 +361,22 @@ pub fn run(args: Args) -> CliResult {
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
     println!("{}", report.table());
     println!(
-        "timings (s): generate {:.1}, observe {:.1}, train {:.1}, evaluate {:.1}, total {:.1}",
+        "{}",
+        super::hybrid_study::scenario_table(&report.scenarios)
+    );
+    println!(
+        "{}",
+        super::hybrid_study::ablation_table(&report.ablation)
+    );
+    println!(
+        "timings (s): generate {:.1}, observe {:.1}, train {:.1}, train hybrid {:.1}, evaluate \
+         {:.1}, scenarios {:.1}, total {:.1}",
         report.timings_s.generate,
         report.timings_s.observe,
         report.timings_s.train,
+        report.timings_s.train_hybrid,
         report.timings_s.evaluate,
+        report.timings_s.scenarios,
         report.timings_s.total
     );
     println!(
@@ -341,15 +402,16 @@ fn progress(len: usize, stage: &str) -> ProgressBar {
     bar
 }
 
-fn first_after(t: &[f64], warmup: f64) -> usize {
+pub(super) fn first_after(t: &[f64], warmup: f64) -> usize {
     let t0 = t.first().copied().unwrap_or(0.0);
     t.partition_point(|&ti| ti - t0 < warmup)
 }
 
-fn observe_condition(
+pub(super) fn observe_condition(
     dir: &Path,
     entry: &ManifestEntry,
     opts: &estimate::Options,
+    training: bool,
 ) -> Result<Condition, Box<dyn std::error::Error + Send + Sync>> {
     let path = dir.join(&entry.file);
     let log = Log::read(&path)?;
@@ -363,6 +425,7 @@ fn observe_condition(
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let phase = regression::features_from_log(&log, FeatureSet::Phase)
         .map_err(|e| format!("{}: {e}", path.display()))?;
+    let hybrid = super::hybrid_study::observe(&log, &joints, opts, training).map_err(named)?;
     Ok(Condition {
         entry: entry.clone(),
         t: log.require("t")?.to_vec(),
@@ -372,6 +435,7 @@ fn observe_condition(
         joints: joints.force,
         paper,
         phase,
+        hybrid,
     })
 }
 

@@ -63,6 +63,9 @@ pub enum Head {
     Affine,
     /// λ = b(x): the network alone (with τ̃ among x when [`InputGroups::residual`] is set).
     Direct,
+    /// The joints-only observer's per-side force (centre-of-pressure fit of τ) plus a
+    /// correction C(x) τ̃ in the world x–z plane: the side's lateral force stays the physics'.
+    CopCorrection,
 }
 
 /// Which inputs the network sees (besides the torques of a [`Head::Linear`] head).
@@ -74,17 +77,22 @@ pub struct InputGroups {
     pub kinematics: bool,
     /// sin φ, cos φ, sin 2φ, cos 2φ of the crank phase φ = 2π f t.
     pub phase: bool,
-    /// Frequency, pitch and (logged) wind.
+    /// Frequency and pitch (known on board: the commanded gait and the attitude).
     pub conditions: bool,
+    /// The logged wind (a slow anemometer away from the robot: wrong in a gust).
+    pub wind: bool,
 }
 
 impl InputGroups {
-    /// Kinematics, phase and conditions (the hybrid's network inputs).
+    /// The hybrid's network inputs: the side's joint angles and velocities, the crank phase,
+    /// the frequency and the pitch. The logged wind is left out: outdoors it comes from a slow
+    /// anemometer away from the robot, while the residual measures the flow itself.
     pub const HYBRID: InputGroups = InputGroups {
         residual: false,
         kinematics: true,
         phase: true,
         conditions: true,
+        wind: false,
     };
 }
 
@@ -155,6 +163,7 @@ impl Default for InputGroups {
             kinematics: false,
             phase: false,
             conditions: false,
+            wind: false,
         }
     }
 }
@@ -188,6 +197,8 @@ pub struct HybridInputs {
     pub qd: Vec<f64>,
     /// Plate normal then chord direction (world), `[sample][side][plate][normal, chord][xyz]`.
     pub dirs: Vec<f64>,
+    /// The joints-only observer's force of each side (world, N), `[sample][side][xyz]`.
+    pub cop: Vec<f64>,
 }
 
 impl HybridInputs {
@@ -213,11 +224,36 @@ impl HybridInputs {
             && self.residual.len() == n * sj
             && self.q.len() == n * sj
             && self.qd.len() == n * sj
-            && self.dirs.len() == n * self.sides * self.plates * 6;
+            && self.dirs.len() == n * self.sides * self.plates * 6
+            && self.cop.len() == n * self.sides * 3;
         if ok {
             Ok(())
         } else {
             Err(Error::new("hybrid: inputs of inconsistent sizes"))
+        }
+    }
+
+    /// The samples `idx` (in that order), e.g. a log's training samples.
+    pub fn select(&self, idx: &[usize]) -> HybridInputs {
+        let sj = self.sides * self.joints;
+        let pick = |v: &[f64], w: usize| -> Vec<f64> {
+            idx.iter()
+                .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
+                .collect()
+        };
+        HybridInputs {
+            sides: self.sides,
+            joints: self.joints,
+            plates: self.plates,
+            t: pick(&self.t, 1),
+            freq_hz: pick(&self.freq_hz, 1),
+            pitch_deg: pick(&self.pitch_deg, 1),
+            wind_mps: pick(&self.wind_mps, 1),
+            residual: pick(&self.residual, sj),
+            q: pick(&self.q, sj),
+            qd: pick(&self.qd, sj),
+            dirs: pick(&self.dirs, self.sides * self.plates * 6),
+            cop: pick(&self.cop, self.sides * 3),
         }
     }
 
@@ -243,7 +279,10 @@ fn input_width(groups: InputGroups, joints: usize) -> usize {
         n += 4;
     }
     if groups.conditions {
-        n += 3;
+        n += 2;
+    }
+    if groups.wind {
+        n += 1;
     }
     n
 }
@@ -255,6 +294,7 @@ fn output_width(head: Head, joints: usize, plates: usize) -> usize {
         Head::Linear => l * joints,
         Head::Affine => l * joints + l,
         Head::Direct => l,
+        Head::CopCorrection => 2 * joints,
     }
 }
 
@@ -285,7 +325,10 @@ fn push_row(
         out.extend_from_slice(&[s1, c1, 2.0 * s1 * c1, c1 * c1 - s1 * s1]);
     }
     if groups.conditions {
-        out.extend_from_slice(&[inp.freq_hz[i], inp.pitch_deg[i], inp.wind_mps[i]]);
+        out.extend_from_slice(&[inp.freq_hz[i], inp.pitch_deg[i]]);
+    }
+    if groups.wind {
+        out.push(inp.wind_mps[i]);
     }
     if input_width(groups, j) == 0 {
         out.push(1.0);
@@ -339,10 +382,24 @@ fn combine(
     for s in 0..inp.sides {
         let row = &o[s * nout..(s + 1) * nout];
         let at = (i * inp.sides + s) * j;
+        if head == Head::CopCorrection {
+            let cop = &inp.cop[(i * inp.sides + s) * 3..(i * inp.sides + s + 1) * 3];
+            for (k, axis) in [0, 2].into_iter().enumerate() {
+                let c: f64 = (0..j)
+                    .map(|m| row[k * j + m] * inp.residual[at + m] / scale[m])
+                    .sum();
+                f[axis] += force_scale * c;
+            }
+            for (fk, c) in f.iter_mut().zip(cop) {
+                *fk += c;
+            }
+            continue;
+        }
         let dirs = &inp.dirs[(i * inp.sides + s) * l * 3..(i * inp.sides + s + 1) * l * 3];
         for p in 0..l {
             let mut lambda = match head {
                 Head::Direct => row[p],
+                Head::CopCorrection => 0.0,
                 Head::Linear | Head::Affine => (0..j)
                     .map(|k| row[p * j + k] * inp.residual[at + k] / scale[k])
                     .sum(),
@@ -532,6 +589,16 @@ pub fn train_hybrid(
                 }
                 for s in 0..sides {
                     let at = (i * sides + s) * joints;
+                    if cfg.head == Head::CopCorrection {
+                        let gr = &mut g[(r * sides + s) * nout..(r * sides + s + 1) * nout];
+                        for (k, axis) in [0, 2].into_iter().enumerate() {
+                            for m in 0..joints {
+                                gr[k * joints + m] = force_scale * df[axis] * inp.residual[at + m]
+                                    / residual_scale[m];
+                            }
+                        }
+                        continue;
+                    }
                     let dirs = &inp.dirs[(i * sides + s) * l * 3..(i * sides + s + 1) * l * 3];
                     let gr = &mut g[(r * sides + s) * nout..(r * sides + s + 1) * nout];
                     for p in 0..l {
@@ -539,6 +606,7 @@ pub fn train_hybrid(
                         let gl = force_scale * (d[0] * df[0] + d[1] * df[1] + d[2] * df[2]);
                         match cfg.head {
                             Head::Direct => gr[p] = gl,
+                            Head::CopCorrection => {}
                             Head::Linear | Head::Affine => {
                                 for k in 0..joints {
                                     gr[p * joints + k] =
@@ -607,7 +675,7 @@ pub fn inputs_from_estimate(
     use crate::estimate::Velocity;
     use crate::log::{q_column, qd_column};
     let model = crate::sim::aerobat_model()?;
-    let cop = crate::estimate::CopFit::new(&model)?;
+    let mut cop = crate::estimate::CopFit::new(&model)?;
     let layout = cop.side_layout();
     let joints_per_side = layout.first().map_or(0, |s| s.0.len());
     let plates = layout.first().map_or(0, |s| s.1.len());
@@ -665,7 +733,9 @@ pub fn inputs_from_estimate(
         q: Vec::with_capacity(n * sides * joints_per_side),
         qd: Vec::with_capacity(n * sides * joints_per_side),
         dirs: Vec::with_capacity(n * sides * plates * 6),
+        cop: Vec::with_capacity(n * sides * 3),
     };
+    let mut side_forces = Vec::with_capacity(sides);
     let zeros = vec![0.0; nv];
     let mut theta = vec![0.0; nj];
     for k in 0..n {
@@ -675,6 +745,11 @@ pub fn inputs_from_estimate(
             *th = q[c][k];
         }
         kin.update(&mut frames, &rot, &pos, &theta, &zeros);
+        let r = &joints.residual[k * nv + 6..(k + 1) * nv];
+        cop.fit_sides(&rot, &pos, &theta, &zeros, r, &mut side_forces);
+        for f in &side_forces {
+            out.cop.extend(f.iter());
+        }
         for (coords, bodies) in &layout {
             for &c in coords {
                 out.residual.push(joints.residual[k * nv + 6 + c]);

@@ -4,9 +4,9 @@
 //! - [`Scenario::Gust`]: the true wind varies in time, `w(t) = w₀ − a cos(2π f_g t)` (by default
 //!   0.5 → 2 m/s and back at 0.5 Hz around w₀ = 1.25 m/s). The log's `wind_mps` keeps the
 //!   nominal w₀, as a slow anemometer away from the robot would read it.
-//! - [`Scenario::DamagedWing`]: the chord of every plate of one side is scaled (by default
-//!   −20 % area, the trailing edge torn off; the leading edge stays), so the flight is asymmetric
-//!   and the true Fy is no longer zero.
+//! - [`Scenario::DamagedWing`]: the chord of every plate of one side is scaled about its
+//!   quarter-chord line (by default −20 % area), so the flight is asymmetric and the true Fy is
+//!   no longer zero.
 //! - [`Scenario::WingMass`]: a point mass (1 g by default) at the centre of one wing's plate,
 //!   which the estimators' model does not have.
 //!
@@ -148,7 +148,7 @@ impl Scenario {
     }
 
     /// The model the simulator runs: the damaged wing scales the chords of that side's plates
-    /// (leading edges kept); every other scenario leaves the model as it is.
+    /// about their quarter-chord lines; every other scenario leaves the model as it is.
     pub fn apply_to_model(&self, model: &Model) -> Result<Model, String> {
         let Scenario::DamagedWing {
             side,
@@ -177,7 +177,15 @@ impl Scenario {
             let chord = s.get("chord").and_then(Value::as_f64).ok_or(format!(
                 "aero.surfaces[{i}]: field 'chord' must be a number"
             ))?;
-            s["chord"] = Value::from(chord * area_fraction);
+            let x_le = s
+                .get("x_le")
+                .and_then(Value::as_f64)
+                .ok_or(format!("aero.surfaces[{i}]: field 'x_le' must be a number"))?;
+            // Narrower about the quarter-chord line: only the area changes, not the line
+            // where the strips' forces act.
+            let new_chord = chord * area_fraction;
+            s["chord"] = Value::from(new_chord);
+            s["x_le"] = Value::from(x_le - 0.25 * chord + 0.25 * new_chord);
             damaged += 1;
         }
         if damaged == 0 {
