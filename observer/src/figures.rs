@@ -168,7 +168,9 @@ pub fn series_figure(
     };
     let x = &data.x_percent;
     if x.is_empty() || x.iter().any(|v| !v.is_finite()) || x.windows(2).any(|w| w[1] < w[0]) {
-        return Err(fail("x_percent must be non-empty, finite and non-decreasing".into()));
+        return Err(fail(
+            "x_percent must be non-empty, finite and non-decreasing".into(),
+        ));
     }
     for (label, values, _) in series {
         if values.len() != x.len() || values.iter().any(|v| !v.is_finite()) {

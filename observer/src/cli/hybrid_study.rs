@@ -359,7 +359,12 @@ fn gust_figures(
     let t_end = c.t.last().copied().unwrap_or(0.0);
     let start = if t_end > 0.75 + 2.5 / f { 0.75 } else { warmup };
     let (s, e) = crate::report::two_wingbeats(&phase, gait.downstroke_start(), TAU * f * start)
-        .ok_or_else(|| format!("gust condition {} is too short for two wingbeats", c.entry.id))?;
+        .ok_or_else(|| {
+            format!(
+                "gust condition {} is too short for two wingbeats",
+                c.entry.id
+            )
+        })?;
     let x: Vec<f64> = phase[s..e]
         .iter()
         .map(|p| (p - phase[s]) / TAU * 100.0)
@@ -381,8 +386,10 @@ fn gust_figures(
         for (n, p) in &shown {
             series.push((n.clone(), pick(p), colour(n)));
         }
-        let refs: Vec<(&str, &Vec<f64>, RGBColor)> =
-            series.iter().map(|(n, v, col)| (n.as_str(), v, *col)).collect();
+        let refs: Vec<(&str, &Vec<f64>, RGBColor)> = series
+            .iter()
+            .map(|(n, v, col)| (n.as_str(), v, *col))
+            .collect();
         let data = FigureData {
             x_percent: x.clone(),
             measured: None,

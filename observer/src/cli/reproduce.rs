@@ -283,7 +283,10 @@ pub fn run(args: Args) -> CliResult {
     timings.evaluate = t0.elapsed().as_secs_f64();
 
     // 5. Off-grid scenarios: every estimator on conditions no training set contains.
-    eprintln!("[5/5] scenarios: {:?}", crate::sim::scenario::Scenario::OFF_GRID.map(|s| s.name()));
+    eprintln!(
+        "[5/5] scenarios: {:?}",
+        crate::sim::scenario::Scenario::OFF_GRID.map(|s| s.name())
+    );
     let t0 = Instant::now();
     let scen = super::hybrid_study::scenarios(
         &args.out,
@@ -360,14 +363,8 @@ pub fn run(args: Args) -> CliResult {
         .write_atomic(&path)
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
     println!("{}", report.table());
-    println!(
-        "{}",
-        super::hybrid_study::scenario_table(&report.scenarios)
-    );
-    println!(
-        "{}",
-        super::hybrid_study::ablation_table(&report.ablation)
-    );
+    println!("{}", super::hybrid_study::scenario_table(&report.scenarios));
+    println!("{}", super::hybrid_study::ablation_table(&report.ablation));
     println!(
         "timings (s): generate {:.1}, observe {:.1}, train {:.1}, train hybrid {:.1}, evaluate \
          {:.1}, scenarios {:.1}, total {:.1}",

@@ -140,16 +140,22 @@ impl HybridConfig {
 
     fn validate(&self) -> Result<(), Error> {
         if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return Err(Error::new("hybrid: hidden layers must be non-empty and non-zero"));
+            return Err(Error::new(
+                "hybrid: hidden layers must be non-empty and non-zero",
+            ));
         }
         if self.epochs == 0 || self.batch_size == 0 {
-            return Err(Error::new("hybrid: epochs and batch size must be at least 1"));
+            return Err(Error::new(
+                "hybrid: epochs and batch size must be at least 1",
+            ));
         }
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
             return Err(Error::new("hybrid: the learning rate must be positive"));
         }
         if self.head == Head::Direct && self.inputs == InputGroups::default() {
-            return Err(Error::new("hybrid: a direct head needs at least one input group"));
+            return Err(Error::new(
+                "hybrid: a direct head needs at least one input group",
+            ));
         }
         Ok(())
     }
@@ -475,12 +481,10 @@ pub fn train_hybrid(
 ) -> Result<Hybrid, Error> {
     cfg.validate()?;
     let start = Instant::now();
-    let first = logs.first().ok_or_else(|| Error::new("hybrid: no training logs"))?;
-    let (sides, joints, plates) = (
-        first.inputs.sides,
-        first.inputs.joints,
-        first.inputs.plates,
-    );
+    let first = logs
+        .first()
+        .ok_or_else(|| Error::new("hybrid: no training logs"))?;
+    let (sides, joints, plates) = (first.inputs.sides, first.inputs.joints, first.inputs.plates);
     // Selected samples: (log, sample).
     let mut picks = Vec::new();
     for (li, log) in logs.iter().enumerate() {
@@ -496,7 +500,12 @@ pub fn train_hybrid(
                 log.inputs.len()
             )));
         }
-        picks.extend(cfg.sampling.indices(&log.inputs.t).into_iter().map(|i| (li, i)));
+        picks.extend(
+            cfg.sampling
+                .indices(&log.inputs.t)
+                .into_iter()
+                .map(|i| (li, i)),
+        );
     }
     if picks.is_empty() {
         return Err(Error::new("hybrid: no training samples"));
@@ -542,7 +551,11 @@ pub fn train_hybrid(
     let mut net = Mlp::new(&sizes, &mut rng);
     // The torque map starts small, so that the first steps do not amplify noise.
     let last = net.n_layers() - 1;
-    let wo: usize = sizes.windows(2).take(last).map(|w| w[0] * w[1] + w[1]).sum();
+    let wo: usize = sizes
+        .windows(2)
+        .take(last)
+        .map(|w| w[0] * w[1] + w[1])
+        .sum();
     let last_len = sizes[last] * nout;
     for p in &mut net.params_mut()[wo..wo + last_len] {
         *p *= 0.1;
