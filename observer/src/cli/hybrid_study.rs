@@ -137,7 +137,7 @@ impl Models {
     /// Predictions of every variant on a condition: name → force per sample.
     pub fn predict(&self, c: &Condition) -> Result<Vec<(&'static str, Vec<[f64; 3]>)>, BoxError> {
         self.0
-            .iter()
+            .par_iter()
             .map(|(v, m)| {
                 let inp = if v.causal {
                     &c.hybrid.causal

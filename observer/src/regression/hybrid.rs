@@ -263,11 +263,13 @@ impl HybridInputs {
         }
     }
 
-    /// The same inputs with every residual torque set to zero (what the measurement adds is
-    /// what changes).
+    /// The same inputs with every residual torque set to zero, and with it the per-side
+    /// centre-of-pressure force, which is a linear function of those torques (what the
+    /// measurement adds is what changes).
     pub fn with_zero_residual(&self) -> HybridInputs {
         let mut z = self.clone();
         z.residual.fill(0.0);
+        z.cop.fill(0.0);
         z
     }
 }
