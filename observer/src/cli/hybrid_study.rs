@@ -22,6 +22,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 type BoxError = Box<dyn std::error::Error + Send + Sync>;
+/// Named force predictions, one force per sample.
+type Named<N> = Vec<(N, Vec<[f64; 3]>)>;
 
 /// The hybrid's inputs of one condition: offline (the defaults of `observe`) and real time.
 pub struct HybridData {
@@ -135,7 +137,7 @@ pub struct Models(pub Vec<(Variant, Hybrid)>);
 
 impl Models {
     /// Predictions of every variant on a condition: name → force per sample.
-    pub fn predict(&self, c: &Condition) -> Result<Vec<(&'static str, Vec<[f64; 3]>)>, BoxError> {
+    pub fn predict(&self, c: &Condition) -> Result<Named<&'static str>, BoxError> {
         self.0
             .par_iter()
             .map(|(v, m)| {
@@ -246,7 +248,7 @@ pub fn all_predictions(
     c: &Condition,
     regressions: &BTreeMap<&str, Trained>,
     models: &Models,
-) -> Result<Vec<(String, Vec<[f64; 3]>)>, BoxError> {
+) -> Result<Named<String>, BoxError> {
     let mut out = vec![
         ("observer_loadcell".to_string(), c.measured.clone()),
         ("observer_joints".to_string(), c.joints.clone()),

@@ -319,8 +319,8 @@ fn push_row(
     let j = inp.joints;
     let at = (i * inp.sides + s) * j;
     if groups.residual {
-        for k in 0..j {
-            out.push(inp.residual[at + k] / scale[k]);
+        for (r, sc) in inp.residual[at..at + j].iter().zip(scale) {
+            out.push(r / sc);
         }
     }
     if groups.kinematics {
