@@ -53,6 +53,8 @@ fn reproduce_quick_writes_report_and_figures() {
         "observer_joints",
         "regression_paper",
         "regression_phase",
+        "hybrid",
+        "hybrid_causal",
     ] {
         let e = &r["estimators"][est];
         for key in [
@@ -71,7 +73,35 @@ fn reproduce_quick_writes_report_and_figures() {
     }
     assert_eq!(r["paper"]["regression"][0].as_f64(), Some(0.0401));
     assert_eq!(r["paper"]["observer"][2].as_f64(), Some(0.1322));
-    for k in ["generate", "observe", "train", "evaluate", "total"] {
+    // Every estimator on every off-grid scenario; the ablation on the nominal set too.
+    for sc in ["gust", "damaged-wing", "wing-mass"] {
+        for est in [
+            "observer_joints",
+            "regression_phase",
+            "hybrid",
+            "hybrid_causal",
+        ] {
+            let a = r["scenarios"][sc][est]["nrmse_vs_truth"].as_array();
+            assert_eq!(a.map(Vec::len), Some(3), "scenarios.{sc}.{est}");
+        }
+    }
+    for set in ["nominal", "gust", "damaged-wing", "wing-mass"] {
+        for v in ["hybrid", "without_residual", "without_phase"] {
+            assert!(
+                r["ablation"][set][v]["samples"].as_u64() > Some(0),
+                "ablation.{set}.{v}"
+            );
+        }
+    }
+    for k in [
+        "generate",
+        "observe",
+        "train",
+        "train_hybrid",
+        "evaluate",
+        "scenarios",
+        "total",
+    ] {
         assert!(r["timings_s"][k].as_f64().is_some(), "timings_s.{k}");
     }
 
@@ -81,7 +111,17 @@ fn reproduce_quick_writes_report_and_figures() {
         .iter()
         .filter_map(Value::as_str)
         .collect();
-    assert_eq!(figures, ["fx.svg", "fy.svg", "fz.svg"]);
+    assert_eq!(
+        figures,
+        [
+            "fx.svg",
+            "fy.svg",
+            "fz.svg",
+            "gust_fx.svg",
+            "gust_fy.svg",
+            "gust_fz.svg"
+        ]
+    );
     for f in figures {
         let svg = std::fs::read_to_string(out.join(f)).expect("figure written");
         let svg = svg.trim();
