@@ -27,9 +27,10 @@ pub struct Args {
     /// Simulate free flight instead of the tethered rig (no load cell columns).
     #[arg(long)]
     pub free_flight: bool,
-    /// Off-grid scenario: `gust` (true wind 0.5 → 2 m/s and back at 0.5 Hz around the logged
-    /// wind), `damaged-wing` (left plates −20 % area), `wing-mass` (1 g unknown point mass at
-    /// the left wing's centre) or `nominal` (default: the model's `rig.scenario`, else nominal).
+    /// Off-grid scenario: `gust` (true wind = the logged wind − 0.75 cos(2π · 0.5 Hz · t) m/s,
+    /// i.e. 0.5 → 2 m/s and back for a logged 1.25 m/s), `damaged-wing` (left plates −20 %
+    /// area), `wing-mass` (1 g point mass, unknown to the estimators, at the left wing's
+    /// centre) or `nominal` (default: the model's `rig.scenario`, else nominal).
     #[arg(long)]
     pub scenario: Option<crate::sim::scenario::Scenario>,
     /// Model file with the Aerobat's dynamics and its own gait/aero/rig/sensors sections

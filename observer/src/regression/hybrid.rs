@@ -4,34 +4,34 @@
 //! # Model
 //! The joint rows of the momentum observer's residual are the aerodynamic joint torques τ,
 //! estimated from encoders and motor commands only (no load cell; [`crate::estimate`], Joints
-//! mode). Per side, every plate's force lies in the plate's chord–normal plane (a blade
-//! element's lift and drag have no spanwise part), so the side's force is exactly
-//! `F_side = Σ_p λ_p,n n_p + λ_p,t t_p` with the plate normal n_p and chord t_p known from the
-//! encoders. The joints-only observer finds λ from τ by least squares at a fixed centre of
-//! pressure; the hybrid learns that map instead:
+//! mode). The joints-only observer turns them into one force per side by a least-squares fit
+//! at fixed centres of pressure (`F_cop`), which is where its error comes from. The hybrid
+//! ([`Head::CopCorrection`]) keeps that fit and learns a correction that is linear in τ:
 //!
 //! ```text
-//! λ_side = A(x_side) · τ̃_side          (head [`Head::Linear`])
-//! F      = s_F Σ_sides Σ_p λ_p · dir_p
+//! F_side = F_cop,side(τ) + s_F · C(x_side) · τ̃_side      (C: 2 × joints, world x and z)
+//! F      = Σ_sides F_side
 //! ```
 //!
-//! with τ̃ the side's torques over their training RMS and A (2·plates × joints) the output of
-//! an MLP of the side's joint angles and velocities, the crank phase (sin φ, cos φ, sin 2φ,
-//! cos 2φ, φ = 2π f t) and the conditions (f, pitch, wind). A is a learned pseudo-inverse of
-//! the lever arms: a centre of pressure that may move with the pose, the phase and the flow.
+//! with τ̃ the side's torques over their training RMS and C the output of an MLP of the
+//! side's joint angles and velocities, the crank phase (sin φ, cos φ, sin 2φ, cos 2φ,
+//! φ = 2π f t), the frequency and the pitch ([`InputGroups::HYBRID`]).
 //!
 //! Why this form:
-//! - λ is linear in the measured torques, so the estimate follows what the observer measures
+//! - the estimate is linear in the measured torques, so it follows what the observer measures
 //!   even where the training set never went: a side that loses 20 % of its torque loses 20 %
 //!   of its force, and a gust shows up through τ while the logged wind stays nominal;
 //! - one network serves both sides (the right side's coordinates are mirrored by its axes,
-//!   so its inputs are those of a mirrored left side) and the per-plate directions carry the
-//!   geometry. On the symmetric training data the lateral force of each side is therefore
-//!   still determined (by n_p and t_p), and an asymmetric flight gives a non-zero Fy, which a
-//!   network with (Fx, Fy, Fz) outputs trained on Fy ≡ 0 could never produce.
+//!   so its inputs are those of a mirrored left side);
+//! - on the symmetric training grid only the sum of the two sides is seen, so each side's
+//!   lateral force cancels and is not determined by any loss. The correction therefore has no
+//!   lateral part: each side's lateral force stays the physics' (the centre-of-pressure fit),
+//!   and an asymmetric flight still gives a non-zero Fy.
 //!
-//! The other heads are the ablation: [`Head::Direct`] (λ = NN(x), no residual at all, or with
-//! τ̃ as a plain input: a direct map) and [`Head::Affine`] (λ = A τ̃ + b(x)).
+//! The other heads are the ablation's: [`Head::Linear`] (per-plate force components
+//! λ = A(x) τ̃ along each plate's normal and chord, no fit: its lateral part is free),
+//! [`Head::Affine`] (λ = A τ̃ + b(x)) and [`Head::Direct`] (λ = NN(x), without the residual or
+//! with τ̃ as a plain input: a direct map).
 //!
 //! # Training
 //! Target: the force the caller hands in (the inertia-compensated load-cell estimate of the
@@ -57,7 +57,7 @@ use super::{BoxError, Error, Sampling};
 /// How the network's output becomes the plate force components λ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Head {
-    /// λ = A(x) τ̃: linear in the measured torques (the hybrid).
+    /// λ = A(x) τ̃: per-plate force components, linear in the measured torques.
     Linear,
     /// λ = A(x) τ̃ + b(x).
     Affine,
@@ -123,7 +123,7 @@ pub struct HybridConfig {
 pub const DEFAULT_HYBRID_EPOCHS: usize = 40;
 
 impl HybridConfig {
-    /// The hybrid: linear head, 2×64 SiLU, kinematics + phase + conditions.
+    /// A configuration of `head` on `inputs`: 2×64 SiLU, 40 epochs, batch 256, Adam 2e-3.
     pub fn new(head: Head, inputs: InputGroups) -> Self {
         HybridConfig {
             head,
