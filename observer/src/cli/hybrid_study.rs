@@ -402,8 +402,14 @@ fn gust_figures(
                 "{axis}: gust ({} Hz, logged wind {} m/s, true {:.2}–{:.2} m/s here, pitch {}°)",
                 f,
                 c.entry.wind_mps,
-                wind(c.t[s]).min(wind(c.t[e - 1])),
-                wind(c.t[s]).max(wind(c.t[e - 1])),
+                c.t[s..e]
+                    .iter()
+                    .map(|&t| wind(t))
+                    .fold(f64::INFINITY, f64::min),
+                c.t[s..e]
+                    .iter()
+                    .map(|&t| wind(t))
+                    .fold(f64::NEG_INFINITY, f64::max),
                 c.entry.pitch_deg
             )),
             labels: SeriesLabels::default(),
