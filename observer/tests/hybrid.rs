@@ -296,6 +296,15 @@ fn scenario_logs_keep_the_nominal_wind_and_the_damage_breaks_the_symmetry() {
         Ok(Scenario::DAMAGED_WING)
     );
     assert!("hail".parse::<Scenario>().is_err());
+    // Selectable by the model's rig section too; a bad value names the field.
+    let mut model = aerobat_model().unwrap();
+    assert_eq!(Scenario::from_model(&model), Ok(Scenario::Nominal));
+    model.extra["rig"]["scenario"] = "wing-mass".into();
+    assert_eq!(Scenario::from_model(&model), Ok(Scenario::WING_MASS));
+    let opts = observer::sim::GenerateOptions::from_model(&model, "unused".into()).unwrap();
+    assert_eq!(opts.scenario, Scenario::WING_MASS);
+    model.extra["rig"]["scenario"] = "hail".into();
+    assert!(Scenario::from_model(&model).is_err_and(|e| e.contains("rig: field 'scenario'")));
 }
 
 /// The simulator's point mass (compiled dynamics + m JᵀJ, m Jᵀ(J̇v + g e3)) against the
