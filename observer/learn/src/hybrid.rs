@@ -52,7 +52,7 @@ use rand_chacha::ChaCha8Rng;
 use super::adam::Adam;
 use super::mlp::{self, Mlp, Workspace};
 use super::norm::Normalization;
-use super::{BoxError, Error, Sampling};
+use super::{Error, Sampling};
 
 /// How the network's output becomes the plate force components λ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -685,7 +685,7 @@ pub fn inputs_from_estimate(
     log: &observer::log::Log,
     joints: &observer::estimate::Estimate,
     opts: &observer::estimate::Options,
-) -> Result<HybridInputs, BoxError> {
+) -> Result<HybridInputs, Error> {
     use observer::estimate::Velocity;
     use observer::log::{q_column, qd_column};
     let model = sim::aerobat_model()?;
@@ -697,12 +697,14 @@ pub fn inputs_from_estimate(
         .iter()
         .any(|(c, p)| c.len() != joints_per_side || p.len() != plates)
     {
-        return Err("hybrid: every side needs the same number of coordinates and plates".into());
+        return Err(Error::new(
+            "hybrid: every side needs the same number of coordinates and plates",
+        ));
     }
     let (nj, nv) = (model.nj(), model.nv());
     let n = log.len();
     if joints.residual.len() != n * nv {
-        return Err("hybrid: the estimate does not match the log".into());
+        return Err(Error::new("hybrid: the estimate does not match the log"));
     }
     let h = observer::estimate::sample_interval(log)?;
     let q: Vec<&[f64]> = model
@@ -785,7 +787,7 @@ pub fn inputs_from_estimate(
 pub fn inputs_from_log(
     log: &observer::log::Log,
     opts: &observer::estimate::Options,
-) -> Result<(observer::estimate::Estimate, HybridInputs), BoxError> {
+) -> Result<(observer::estimate::Estimate, HybridInputs), Error> {
     let est = observer::estimate::estimate_log(log, observer::estimate::Mode::Joints, opts)?;
     let inputs = inputs_from_estimate(log, &est, opts)?;
     Ok((est, inputs))
