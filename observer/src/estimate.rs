@@ -205,6 +205,10 @@ pub struct Estimate {
     /// Aerodynamic torque about the body origin, body frame (N·m); NaN where a mode has no
     /// torque (Joints).
     pub torque: Vec<[f64; 3]>,
+    /// The observer's residual r (after the smoothing) at every sample, row-major, `nv` values
+    /// per sample: the estimated external generalized force (its joint rows feed
+    /// the hybrid estimator, `learn::hybrid`).
+    pub residual: Vec<f64>,
 }
 
 /// Runs the observer over a log of the Aerobat (the compiled `generated::aerobat` model).
@@ -388,12 +392,39 @@ impl CopFit {
         })
     }
 
+    /// Per side: its coordinates (root to wing) and the bodies of its plates, in fit order.
+    pub fn side_layout(&self) -> Vec<(Vec<usize>, Vec<usize>)> {
+        self.sides
+            .iter()
+            .map(|s| (s.coords.clone(), s.plates.iter().map(|p| p.body).collect()))
+            .collect()
+    }
+
     /// Every plate's body and centre of pressure in that body's frame, side by side.
     pub fn centres(&self) -> Vec<(usize, Vector3<f64>)> {
         self.sides
             .iter()
             .flat_map(|s| s.plates.iter().map(|p| (p.body, p.point)))
             .collect()
+    }
+
+    /// [`CopFit::fit`] side by side: each side's force (world), in [`CopFit::side_layout`]
+    /// order, written to `out`.
+    pub fn fit_sides(
+        &mut self,
+        rotation: &Matrix3<f64>,
+        position: &Vector3<f64>,
+        joints: &[f64],
+        v: &[f64],
+        tau_joints: &[f64],
+        out: &mut Vec<Vector3<f64>>,
+    ) {
+        self.kin
+            .update(&mut self.frames, rotation, position, joints, v);
+        out.clear();
+        for s in &self.sides {
+            out.push(fit_side(&self.kin, &self.frames, s, tau_joints));
+        }
     }
 
     /// Total force (world) of the per-side least-squares fit to the joint torques `tau_joints`
@@ -632,6 +663,7 @@ where
         t: t.to_vec(),
         force: Vec::with_capacity(n),
         torque: Vec::with_capacity(n),
+        residual: residuals.iter().flat_map(|r| r.iter().copied()).collect(),
     };
     for (k, r) in residuals.iter().enumerate() {
         if let Some(i) = r.iter().position(|x| !x.is_finite()) {
