@@ -11,7 +11,7 @@ import numpy.typing as npt
 import pytest
 
 import aerobat
-from conftest import run
+from conftest import REPO, run
 
 Array = npt.NDArray[np.float64]
 State = tuple[Array, ...]
@@ -119,7 +119,10 @@ def test_batches_equal_single_states_and_the_vectors_are_consistent(name: str) -
 
 
 def test_model_attributes_and_unknown_names() -> None:
-    assert aerobat.models() == ["aerobat", "chain12", "double_pendulum", "rigid_body"]
+    # Every model file in models/ is compiled, in file-name order (read here independently).
+    files = sorted((REPO / "models").glob("*.json"))
+    assert aerobat.models() == [json.loads(f.read_text())["name"] for f in files]
+    assert {"aerobat", "chain12", "double_pendulum", "rigid_body"} <= set(aerobat.models())
     m = aerobat.Model("aerobat")
     assert (m.name, m.nv, m.nj, m.floating) == ("aerobat", 14, 8, True)
     assert m.coordinates == ["p_L", "m_L", "e_L", "f_L", "p_R", "m_R", "e_R", "f_R"]
