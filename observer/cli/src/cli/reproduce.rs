@@ -98,7 +98,7 @@ pub fn run(args: Args) -> CliResult {
         gen_opts.seconds = s;
     }
     eprintln!(
-        "[1/4] generate: {} conditions × {} s at {} Hz into {}",
+        "[1/5] generate: {} conditions × {} s at {} Hz into {}",
         gen_opts.grid.conditions().len(),
         gen_opts.seconds,
         gen_opts.rate_hz,
@@ -110,7 +110,7 @@ pub fn run(args: Args) -> CliResult {
 
     // 2. Observe: read each log back and run the observer in both tethered modes.
     eprintln!(
-        "[2/4] observe: load-cell and joints-only observers ({est_opts:?}); real-time load-cell \
+        "[2/5] observe: load-cell and joints-only observers ({est_opts:?}); real-time load-cell \
          observer (K = {} rad/s)",
         estimate::DEFAULT_GAIN
     );
@@ -159,7 +159,7 @@ pub fn run(args: Args) -> CliResult {
             data.add(c.entry.id, feats, &c.measured, &c.t, &cfg.sampling)?;
         }
         eprintln!(
-            "[3/4] train {name}: {} features, hidden {:?}, {} epochs on {} samples of {} conditions",
+            "[3/5] train {name}: {} features, hidden {:?}, {} epochs on {} samples of {} conditions",
             set.len(),
             cfg.hidden,
             cfg.epochs,
@@ -176,7 +176,7 @@ pub fn run(args: Args) -> CliResult {
     }
     timings.train = t0.elapsed().as_secs_f64();
     eprintln!(
-        "[3/4] train the hybrid, its real-time variant and the ablation ({} variants)",
+        "[3/5] train the hybrid, its real-time variant and the ablation ({} variants)",
         super::hybrid_study::VARIANTS.len()
     );
     let t0 = Instant::now();
@@ -189,7 +189,7 @@ pub fn run(args: Args) -> CliResult {
     timings.train_hybrid = t0.elapsed().as_secs_f64();
 
     // 4. Evaluate every estimator on the same held-out samples.
-    eprintln!("[4/4] evaluate on {} held-out conditions", test_ids.len());
+    eprintln!("[4/5] evaluate on {} held-out conditions", test_ids.len());
     let t0 = Instant::now();
     let mut acc: BTreeMap<&str, (ErrorAccumulator, ErrorAccumulator)> = BTreeMap::new();
     let mut predictions: BTreeMap<(usize, &str), Vec<[f64; 3]>> = BTreeMap::new();
