@@ -211,6 +211,32 @@ pub struct Estimate {
     pub residual: Vec<f64>,
 }
 
+impl Estimate {
+    /// The estimate as `observe` writes it: columns `t, fx, fy, fz`, plus `tx, ty, tz` in the
+    /// modes that estimate a torque (all but Joints). A non-finite value is an error naming
+    /// its sample (the table refuses it, as every log does).
+    pub fn to_log(&self, mode: Mode) -> Result<Log, Error> {
+        let with_torque = mode != Mode::Joints;
+        let mut cols: Vec<String> = ["t", "fx", "fy", "fz"].map(String::from).to_vec();
+        if with_torque {
+            cols.extend(["tx", "ty", "tz"].map(String::from));
+        }
+        let mut out = Log::try_new(cols)?;
+        let mut row = Vec::with_capacity(7);
+        for k in 0..self.t.len() {
+            row.clear();
+            row.push(self.t[k]);
+            row.extend_from_slice(&self.force[k]);
+            if with_torque {
+                row.extend_from_slice(&self.torque[k]);
+            }
+            out.push_row(&row)
+                .map_err(|e| Error::Invalid(format!("sample {k}: {e}")))?;
+        }
+        Ok(out)
+    }
+}
+
 /// Runs the observer over a log of the Aerobat (the compiled `generated::aerobat` model).
 pub fn estimate_log(log: &Log, mode: Mode, opts: &Options) -> Result<Estimate, Error> {
     let model = crate::aerobat_model()?;

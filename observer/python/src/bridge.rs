@@ -170,24 +170,10 @@ pub fn observe(source: Source, settings: &Settings) -> Result<Columns, Error> {
     );
     let log = open(source, Some(&required))?;
     let est = estimate_log(&log, mode, &opts).map_err(|e| invalid(format!("{name}: {e}")))?;
-    let with_torque = mode != Mode::Joints;
-    let mut cols: Vec<String> = ["t", "fx", "fy", "fz"].map(String::from).to_vec();
-    if with_torque {
-        cols.extend(["tx", "ty", "tz"].map(String::from));
-    }
-    // The CLI's output goes through a Log, which rejects non-finite values: so does this.
-    let mut out = Log::try_new(cols).map_err(invalid)?;
-    let mut row = Vec::with_capacity(7);
-    for k in 0..est.t.len() {
-        row.clear();
-        row.push(est.t[k]);
-        row.extend_from_slice(&est.force[k]);
-        if with_torque {
-            row.extend_from_slice(&est.torque[k]);
-        }
-        out.push_row(&row)
-            .map_err(|e| invalid(format!("{name}: sample {k}: {e}")))?;
-    }
+    // The CLI's output table, which rejects non-finite values: so does this.
+    let out = est
+        .to_log(mode)
+        .map_err(|e| invalid(format!("{name}: {e}")))?;
     Ok(columns_of(&out))
 }
 

@@ -50,26 +50,9 @@ pub fn run(args: Args) -> CliResult {
     let est =
         estimate_log(&log, mode, &opts).map_err(|e| format!("{}: {e}", args.log.display()))?;
     drop(log);
-    let with_torque = mode != Mode::Joints;
-    let mut cols: Vec<String> = ["t", "fx", "fy", "fz"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    if with_torque {
-        cols.extend(["tx", "ty", "tz"].iter().map(|s| s.to_string()));
-    }
-    let mut out = Log::new(cols);
-    let mut row = Vec::with_capacity(7);
-    for k in 0..est.t.len() {
-        row.clear();
-        row.push(est.t[k]);
-        row.extend_from_slice(&est.force[k]);
-        if with_torque {
-            row.extend_from_slice(&est.torque[k]);
-        }
-        out.push_row(&row)
-            .map_err(|e| format!("{}: sample {k}: {e}", args.log.display()))?;
-    }
+    let out = est
+        .to_log(mode)
+        .map_err(|e| format!("{}: {e}", args.log.display()))?;
     out.write_atomic(&args.out)
         .map_err(|e| format!("{}: cannot write: {e}", args.out.display()))?;
     Ok(())
