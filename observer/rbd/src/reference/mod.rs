@@ -45,7 +45,7 @@
 //! [`Reference::angular_jacobian_body`] (ω_F in F's frame = W v, τ = Wᵀ n) read the result.
 
 use model::{Base, Model};
-use nalgebra::{DMatrix, DVector, Matrix3, Unit, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 #[cfg(test)]
 mod tests;
@@ -80,8 +80,6 @@ impl State {
 /// One elementary joint, flattened from the model.
 #[derive(Clone, Debug)]
 struct JointInfo {
-    /// Unit axis in the frame reached so far.
-    axis: Unit<Vector3<f64>>,
     /// Index of the angle in θ.
     coordinate: usize,
     /// Index in v.
@@ -92,7 +90,6 @@ struct JointInfo {
 #[derive(Clone, Debug)]
 struct BodyInfo {
     parent: Option<usize>,
-    origin: Vector3<f64>,
     joints: Vec<JointInfo>,
     mass: f64,
     com: Vector3<f64>,
@@ -134,6 +131,8 @@ impl SpatialInertia {
 #[derive(Clone, Debug)]
 pub struct Reference {
     model: Model,
+    /// The shared kinematics layer (poses, velocities, joint axes).
+    kin: crate::kinematics::Kinematics,
     bodies: Vec<BodyInfo>,
     floating: bool,
     nv: usize,
@@ -143,6 +142,7 @@ pub struct Reference {
 /// Per-call scratch of a [`Reference`]: kinematics results and work buffers.
 #[derive(Clone, Debug)]
 pub struct Data {
+    frames: crate::kinematics::Frames,
     base_position: Vector3<f64>,
     // Per body, world axes, positions relative to p_B.
     rot: Vec<Matrix3<f64>>,
@@ -177,6 +177,7 @@ impl Data {
         let nv = r.nv;
         let z3 = Vector3::zeros();
         Data {
+            frames: r.kin.frames(),
             base_position: z3,
             rot: vec![Matrix3::identity(); nb],
             pos: vec![z3; nb],
@@ -228,7 +229,6 @@ impl Reference {
                 .joints
                 .iter()
                 .map(|j| JointInfo {
-                    axis: Unit::new_normalize(Vector3::from(j.axis)),
                     coordinate: j.coordinate,
                     vidx: model.velocity_index(j.coordinate),
                 })
@@ -245,7 +245,6 @@ impl Reference {
             let i = body.inertia;
             bodies.push(BodyInfo {
                 parent: body.parent,
-                origin: Vector3::from(body.origin),
                 joints,
                 mass: body.mass,
                 com: Vector3::from(body.com),
@@ -258,6 +257,7 @@ impl Reference {
         }
         Reference {
             model: model.clone(),
+            kin: crate::kinematics::Kinematics::new(model),
             bodies,
             floating,
             nv: model.nv(),
@@ -299,52 +299,47 @@ impl Reference {
 
     fn kinematics(&self, d: &mut Data, q: &State, v: Option<&DVector<f64>>) {
         let z3 = Vector3::zeros();
+        // Poses, velocities and world joint axes come from the one kinematics layer, placed
+        // about p_B (position zero): exactly this module's frame.
+        let vs = match v {
+            Some(v) => v.as_slice(),
+            None => d.zero.as_slice(),
+        };
+        self.kin
+            .update(&mut d.frames, &q.rotation, &z3, q.joints.as_slice(), vs);
+        if self.floating {
+            d.base_position = q.position;
+            let r = q.rotation;
+            for i in 0..3 {
+                d.s_w[i] = r.column(i).into_owned();
+                d.s_v[i] = z3;
+                d.s_w[3 + i] = z3;
+                d.s_v[3 + i] = Vector3::ith(i, 1.0);
+            }
+            if let Some(v) = v {
+                let w = r * Vector3::new(v[0], v[1], v[2]);
+                let pd = Vector3::new(v[3], v[4], v[5]);
+                for i in 0..3 {
+                    // Body-attached axis through p_B: Ṡ = V × S with V = [w; ṗ].
+                    d.sd_w[i] = w.cross(&d.s_w[i]);
+                    d.sd_v[i] = pd.cross(&d.s_w[i]);
+                    d.sd_w[3 + i] = z3;
+                    d.sd_v[3 + i] = z3;
+                }
+            }
+        } else {
+            d.base_position = z3;
+        }
         for (b, body) in self.bodies.iter().enumerate() {
-            let (mut rot, pos, mut omega, vel) = match body.parent {
-                None => {
-                    if self.floating {
-                        d.base_position = q.position;
-                        let r = q.rotation;
-                        for i in 0..3 {
-                            let e = Vector3::ith(i, 1.0);
-                            d.s_w[i] = r.column(i).into_owned();
-                            d.s_v[i] = z3;
-                            d.s_w[3 + i] = z3;
-                            d.s_v[3 + i] = e;
-                        }
-                        match v {
-                            Some(v) => {
-                                let w = r * Vector3::new(v[0], v[1], v[2]);
-                                let pd = Vector3::new(v[3], v[4], v[5]);
-                                for i in 0..3 {
-                                    // Body-attached axis through p_B: Ṡ = V × S with V = [w; ṗ].
-                                    d.sd_w[i] = w.cross(&d.s_w[i]);
-                                    d.sd_v[i] = pd.cross(&d.s_w[i]);
-                                    d.sd_w[3 + i] = z3;
-                                    d.sd_v[3 + i] = z3;
-                                }
-                                (r, z3, w, pd)
-                            }
-                            None => (r, z3, z3, z3),
-                        }
-                    } else {
-                        d.base_position = z3;
-                        (Matrix3::identity(), z3, z3, z3)
-                    }
-                }
-                Some(p) => {
-                    let rp = d.rot[p];
-                    let arm = rp * body.origin;
-                    let pos = d.pos[p] + arm;
-                    let (omega, vel) = match v {
-                        Some(_) => (d.omega[p], d.vel[p] + d.omega[p].cross(&arm)),
-                        None => (z3, z3),
-                    };
-                    (rp, pos, omega, vel)
-                }
+            let f = &d.frames;
+            let (rot, pos, vel) = (f.rotation[b], f.origin[b], f.velocity[b]);
+            // Angular velocity before each of the body's joints, starting from the parent's.
+            let mut omega = match body.parent {
+                Some(p) => f.omega[p],
+                None => f.omega[b],
             };
             for j in &body.joints {
-                let axis_w = rot * j.axis.into_inner();
+                let axis_w = f.axis[j.coordinate];
                 let k = j.vidx;
                 d.s_w[k] = axis_w;
                 d.s_v[k] = pos.cross(&axis_w);
@@ -355,12 +350,10 @@ impl Reference {
                     d.sd_v[k] = lin.cross(&axis_w) + omega.cross(&d.s_v[k]);
                     omega += axis_w * v[k];
                 }
-                let angle = q.joints[j.coordinate];
-                rot *= crate::kinematics::axis_rotation(&j.axis, angle);
             }
             d.rot[b] = rot;
             d.pos[b] = pos;
-            d.omega[b] = omega;
+            d.omega[b] = f.omega[b];
             d.vel[b] = vel;
             let c = pos + rot * body.com;
             let h = c * body.mass;
