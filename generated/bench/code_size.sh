@@ -9,7 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 model="${1:-aerobat}"
-cargo build --release -p observer --bin aerobat >&2
+cargo build --release -p aerobat-cli --bin aerobat >&2
 bin=target/release/aerobat
 nm -S --size-sort -C "$bin" | python3 -c '
 import re, sys

@@ -34,7 +34,7 @@ if [ ! -x "$work/bench" ] || [ "$here/bench.cpp" -nt "$work/bench" ] || ! cmp -s
   cp "$work/model.hpp" "$work/model.hpp.built"
 fi
 cd "$root"
-cargo build --release -p observer --bin aerobat >&2
+cargo build --release -p aerobat-cli --bin aerobat >&2
 aerobat=target/release/aerobat
 # Same model on both sides: M_θθ at one state.
 "$work/bench" --check >"$work/check.json"

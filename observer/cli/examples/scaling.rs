@@ -11,7 +11,7 @@
 //!   same crate) against the numeric reference (`rbd::reference`, in process);
 //! - growth: the log-log slope between successive N.
 //!
-//! Run: `cargo run --release -p observer --example scaling -- [--sizes 4,8,16,32] [--json FILE]`.
+//! Run: `cargo run --release -p aerobat-cli --example scaling -- [--sizes 4,8,16,32] [--json FILE]`.
 //! The throw-away crate lives under `$CARGO_TARGET_DIR/scaling-probe` (or `target/`), built
 //! offline with the workspace's lock file.
 #![forbid(unsafe_code)]
