@@ -305,6 +305,45 @@ pub fn two_wingbeats(
     (end > start + 1).then_some((start, end))
 }
 
+/// The samples of two wingbeats that a figure shows, from the first downstroke at or after
+/// `start_s`: the range `[start, end)`, its abscissa in percent of a wingbeat (0–200 %) and
+/// the downstroke intervals in those units.
+pub struct WingbeatWindow {
+    /// First sample.
+    pub start: usize,
+    /// One past the last sample.
+    pub end: usize,
+    /// Crank phase from the window's start, in percent of a wingbeat, per sample.
+    pub x_percent: Vec<f64>,
+    /// Downstroke intervals, in the same percent.
+    pub downstroke: Vec<(f64, f64)>,
+}
+
+/// The [`WingbeatWindow`] of a log sampled at times `t`, flapping at `freq_hz`; `None` when
+/// the log has no two whole wingbeats after `start_s`.
+pub fn wingbeat_window(
+    t: &[f64],
+    freq_hz: f64,
+    gait: &sim::gait::Gait,
+    start_s: f64,
+) -> Option<WingbeatWindow> {
+    use std::f64::consts::TAU;
+    // Unwrapped crank phase φ = 2π f t.
+    let phase: Vec<f64> = t.iter().map(|&t| TAU * freq_hz * t).collect();
+    let (start, end) = two_wingbeats(&phase, gait.downstroke_start(), TAU * freq_hz * start_s)?;
+    let x_percent = phase[start..end]
+        .iter()
+        .map(|p| (p - phase[start]) / TAU * 100.0)
+        .collect();
+    let downstroke = gait.downstroke_intervals_percent(phase[start].rem_euclid(TAU), 2.0);
+    Some(WingbeatWindow {
+        start,
+        end,
+        x_percent,
+        downstroke,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

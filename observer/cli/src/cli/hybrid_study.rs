@@ -16,7 +16,6 @@ use sim::gait::Gait;
 use sim::scenario::{Scenario, scenario_conditions};
 use sim::{GenerateOptions, generate_grid};
 use std::collections::BTreeMap;
-use std::f64::consts::TAU;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -355,21 +354,15 @@ fn gust_figures(
     scenario: Scenario,
 ) -> Result<Vec<String>, BoxError> {
     let f = c.entry.freq_hz;
-    let phase: Vec<f64> = c.t.iter().map(|&t| TAU * f * t).collect();
     let t_end = c.t.last().copied().unwrap_or(0.0);
     let start = if t_end > 0.75 + 2.5 / f { 0.75 } else { warmup };
-    let (s, e) = crate::report::two_wingbeats(&phase, gait.downstroke_start(), TAU * f * start)
-        .ok_or_else(|| {
-            format!(
-                "gust condition {} is too short for two wingbeats",
-                c.entry.id
-            )
-        })?;
-    let x: Vec<f64> = phase[s..e]
-        .iter()
-        .map(|p| (p - phase[s]) / TAU * 100.0)
-        .collect();
-    let downstroke = gait.downstroke_intervals_percent(phase[s].rem_euclid(TAU), 2.0);
+    let w = crate::report::wingbeat_window(&c.t, f, gait, start).ok_or_else(|| {
+        format!(
+            "gust condition {} is too short for two wingbeats",
+            c.entry.id
+        )
+    })?;
+    let (s, e, x, downstroke) = (w.start, w.end, w.x_percent, w.downstroke);
     let wind = |t: f64| match scenario {
         Scenario::Gust(g) => g.wind(c.entry.wind_mps, t),
         _ => c.entry.wind_mps,

@@ -19,7 +19,6 @@ use rayon::prelude::*;
 use sim::gait::Gait;
 use sim::rig::{GenerateOptions, Grid, ManifestEntry, generate_grid};
 use std::collections::BTreeMap;
-use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -437,20 +436,13 @@ fn write_figures(
     warmup: f64,
 ) -> Result<Vec<String>, Box<dyn std::error::Error + Send + Sync>> {
     let f = c.entry.freq_hz;
-    // Unwrapped crank phase φ = 2π f t.
-    let phase: Vec<f64> = c.t.iter().map(|&t| TAU * f * t).collect();
-    let (s, e) = crate::report::two_wingbeats(&phase, gait.downstroke_start(), TAU * f * warmup)
-        .ok_or_else(|| {
-            format!(
-                "condition {} is too short for two wingbeats after the {warmup} s warm-up",
-                c.entry.id
-            )
-        })?;
-    let x: Vec<f64> = phase[s..e]
-        .iter()
-        .map(|p| (p - phase[s]) / TAU * 100.0)
-        .collect();
-    let downstroke = gait.downstroke_intervals_percent(phase[s].rem_euclid(TAU), 2.0);
+    let w = crate::report::wingbeat_window(&c.t, f, gait, warmup).ok_or_else(|| {
+        format!(
+            "condition {} is too short for two wingbeats after the {warmup} s warm-up",
+            c.entry.id
+        )
+    })?;
+    let (s, e, x, downstroke) = (w.start, w.end, w.x_percent, w.downstroke);
     let mut names = Vec::new();
     for (k, axis) in ["Fx", "Fy", "Fz"].iter().enumerate() {
         let pick = |v: &[[f64; 3]]| v[s..e].iter().map(|r| r[k]).collect::<Vec<f64>>();
