@@ -17,7 +17,7 @@
 use crate::expr::{Arena, Id};
 use crate::model::Model;
 use crate::spatial::{self as sp, M3, Sv, V3};
-use crate::trace::VarKind;
+use crate::trace::{Inputs, VarKind};
 
 /// Input variables of the DAG, created in the same order as [`crate::trace::trace`] does (so
 /// that one state vector evaluates both traces).
@@ -43,34 +43,13 @@ impl Symbols {
     /// Creates the variables of a validated model.
     pub fn new(model: &Model) -> Symbols {
         let floating = model.base == crate::model::Base::Floating;
-        let (nj, nv) = (model.nj(), model.nv());
         let mut arena = Arena::new();
-        let mut vars = Vec::new();
-        let mut rot = sp::identity();
-        if floating {
-            for (i, row) in rot.iter_mut().enumerate() {
-                for (j, e) in row.iter_mut().enumerate() {
-                    *e = arena.new_var(&format!("r{i}{j}"));
-                    vars.push(VarKind::Rot(i, j));
-                }
-            }
-            for i in 0..3 {
-                arena.new_var(&format!("p{i}"));
-                vars.push(VarKind::Pos(i));
-            }
-        }
-        let theta: Vec<Id> = (0..nj)
-            .map(|c| {
-                vars.push(VarKind::Theta(c));
-                arena.new_var(&model.coordinates[c])
-            })
-            .collect();
-        let vel: Vec<Id> = (0..nv)
-            .map(|i| {
-                vars.push(VarKind::Vel(i));
-                arena.new_var(&format!("v{i}"))
-            })
-            .collect();
+        let Inputs {
+            rot,
+            theta,
+            vel,
+            vars,
+        } = Inputs::declare(&mut arena, model);
         let mut vel_primed = vel.clone();
         if floating {
             let u = sp::mtv(&mut arena, &rot, [vel[3], vel[4], vel[5]]);

@@ -21,6 +21,58 @@ use crate::model::Model;
 use crate::tree::Tree;
 use std::collections::HashMap;
 
+/// The input variables of a trace, declared in the one order that the emitted functions take
+/// and the checker's states follow: R_B row-major and p_B (floating base only), θ, v.
+pub struct Inputs {
+    /// R_B (the identity for a fixed base).
+    pub rot: [[Id; 3]; 3],
+    /// Joint angles.
+    pub theta: Vec<Id>,
+    /// Generalized velocity.
+    pub vel: Vec<Id>,
+    /// What each variable stands for, in declaration order.
+    pub vars: Vec<VarKind>,
+}
+
+impl Inputs {
+    /// Declares the inputs of a validated model in `arena` (which must hold no variables yet).
+    pub fn declare(arena: &mut Arena, model: &Model) -> Inputs {
+        let floating = model.base == crate::model::Base::Floating;
+        let mut vars = Vec::new();
+        let mut rot = identity();
+        if floating {
+            for (i, row) in rot.iter_mut().enumerate() {
+                for (j, e) in row.iter_mut().enumerate() {
+                    *e = arena.new_var(&format!("r{i}{j}"));
+                    vars.push(VarKind::Rot(i, j));
+                }
+            }
+            for i in 0..3 {
+                arena.new_var(&format!("p{i}"));
+                vars.push(VarKind::Pos(i));
+            }
+        }
+        let theta: Vec<Id> = (0..model.nj())
+            .map(|c| {
+                vars.push(VarKind::Theta(c));
+                arena.new_var(&model.coordinates[c])
+            })
+            .collect();
+        let vel: Vec<Id> = (0..model.nv())
+            .map(|i| {
+                vars.push(VarKind::Vel(i));
+                arena.new_var(&format!("v{i}"))
+            })
+            .collect();
+        Inputs {
+            rot,
+            theta,
+            vel,
+            vars,
+        }
+    }
+}
+
 /// What an input variable of the DAG stands for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VarKind {
@@ -212,32 +264,12 @@ pub fn trace(model: &Model) -> Traced {
     let tree = Tree::new(model);
     let (nj, nv, floating) = (tree.nj, tree.nv, tree.floating);
     let mut arena = Arena::new();
-    let mut vars = Vec::new();
-    let mut rot = identity();
-    if floating {
-        for (i, row) in rot.iter_mut().enumerate() {
-            for (j, e) in row.iter_mut().enumerate() {
-                *e = arena.new_var(&format!("r{i}{j}"));
-                vars.push(VarKind::Rot(i, j));
-            }
-        }
-        for i in 0..3 {
-            arena.new_var(&format!("p{i}"));
-            vars.push(VarKind::Pos(i));
-        }
-    }
-    let theta: Vec<Id> = (0..nj)
-        .map(|c| {
-            vars.push(VarKind::Theta(c));
-            arena.new_var(&model.coordinates[c])
-        })
-        .collect();
-    let vel: Vec<Id> = (0..nv)
-        .map(|i| {
-            vars.push(VarKind::Vel(i));
-            arena.new_var(&format!("v{i}"))
-        })
-        .collect();
+    let Inputs {
+        rot,
+        theta,
+        vel,
+        vars,
+    } = Inputs::declare(&mut arena, model);
     let base = if floating { 6 } else { 0 };
     let jcol = |c: usize| base + c;
     let sin: Vec<Id> = theta.iter().map(|&t| arena.sin(t)).collect();
