@@ -49,3 +49,10 @@ impl Adam {
         }
     }
 }
+
+/// Cosine decay of the learning rate from `lr` (at `progress` 0) to `lr · final_fraction` (at
+/// `progress` 1), the schedule of every training run.
+pub fn cosine_lr(lr: f64, final_fraction: f64, progress: f64) -> f64 {
+    let f = final_fraction;
+    lr * (f + (1.0 - f) * 0.5 * (1.0 + (std::f64::consts::PI * progress).cos()))
+}

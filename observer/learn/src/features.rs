@@ -111,6 +111,14 @@ impl Features {
     }
 }
 
+/// `[sin φ, cos φ, sin 2φ, cos 2φ]` of the crank phase φ = 2π f t (observer/doc/DESIGN.md §6:
+/// the log's time origin is the gait's phase origin).
+pub fn phase_harmonics(freq_hz: f64, t: f64) -> [f64; 4] {
+    let (s1, c1) = (TAU * freq_hz * t).sin_cos();
+    // Double-angle identities: exact harmonics without a second sin_cos.
+    [s1, c1, 2.0 * s1 * c1, c1 * c1 - s1 * s1]
+}
+
 /// Writes the features of one sample into `out` (`set.len()` values) from the raw values;
 /// allocation-free, for streaming use. `q_p` = (left, right) plunge angle in rad, `t` in s.
 pub fn feature_row(
@@ -127,11 +135,7 @@ pub fn feature_row(
             out[..5].copy_from_slice(&[q_p.0, q_p.1, freq_hz, pitch_deg, wind_mps]);
         }
         FeatureSet::Phase => {
-            // φ = 2π f t (observer/doc/DESIGN.md §6): the log's time origin is the gait's phase origin.
-            let phi = TAU * freq_hz * t;
-            let (s1, c1) = phi.sin_cos();
-            // Double-angle identities: exact harmonics without a second sin_cos.
-            let (s2, c2) = (2.0 * s1 * c1, c1 * c1 - s1 * s1);
+            let [s1, c1, s2, c2] = phase_harmonics(freq_hz, t);
             out[..7].copy_from_slice(&[s1, c1, s2, c2, freq_hz, pitch_deg, wind_mps]);
         }
     }

@@ -328,9 +328,7 @@ fn push_row(
         out.extend_from_slice(&inp.qd[at..at + j]);
     }
     if groups.phase {
-        let phi = std::f64::consts::TAU * inp.freq_hz[i] * inp.t[i];
-        let (s1, c1) = phi.sin_cos();
-        out.extend_from_slice(&[s1, c1, 2.0 * s1 * c1, c1 * c1 - s1 * s1]);
+        out.extend_from_slice(&crate::features::phase_harmonics(inp.freq_hz[i], inp.t[i]));
     }
     if groups.conditions {
         out.extend_from_slice(&[inp.freq_hz[i], inp.pitch_deg[i]]);
@@ -638,10 +636,11 @@ pub fn train_hybrid(
             fake.clear();
             fake.extend(out.iter().zip(&g).map(|(o, gi)| o - gi * half_inv_scale));
             mlp::backward(&net, &bx, &fake, &mut ws, &mut grad);
-            let frac = step as f64 / total_steps;
-            let fl = cfg.final_lr_fraction;
-            let lr = cfg.learning_rate
-                * (fl + (1.0 - fl) * 0.5 * (1.0 + (std::f64::consts::PI * frac).cos()));
+            let lr = crate::adam::cosine_lr(
+                cfg.learning_rate,
+                cfg.final_lr_fraction,
+                step as f64 / total_steps,
+            );
             opt.step(net.params_mut(), &grad, lr);
             step += 1;
             epoch_loss += loss;

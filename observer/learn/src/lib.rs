@@ -505,11 +505,11 @@ pub fn train(
             }
             let loss = (n0 * l0 + n1 * l1) / nb;
             epoch_loss += loss * batch.len() as f64;
-            // Cosine decay from lr to lr · final_lr_fraction over the whole run.
-            let progress_frac = step as f64 / total_steps;
-            let f = cfg.final_lr_fraction;
-            let lr = cfg.learning_rate
-                * (f + (1.0 - f) * 0.5 * (1.0 + (std::f64::consts::PI * progress_frac).cos()));
+            let lr = adam::cosine_lr(
+                cfg.learning_rate,
+                cfg.final_lr_fraction,
+                step as f64 / total_steps,
+            );
             opt.step(net.params_mut(), &grad, lr);
             step += 1;
         }
