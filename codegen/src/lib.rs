@@ -205,6 +205,13 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             model.bodies.len()
         )));
     }
+    // Interim guard until the kinematics passes handle them (issue 11).
+    if model.has_rotated_origins() || model.has_prismatic_joints() {
+        return Err(Error::Emit(format!(
+            "model '{}': rotated origins and prismatic joints are not supported by the generator yet",
+            model.name
+        )));
+    }
     let (mut traced, alt) = recursive::trace(model);
     let dag_nodes = traced.arena.len();
     let residuals = check::check(&model.name, &traced, check::DEFAULT_STATES, CHECK_SEED)

@@ -25,15 +25,41 @@ pub enum Base {
     Fixed,
 }
 
-/// One elementary revolute joint of a body.
+/// How an elementary joint moves its body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation by the coordinate (rad) about `axis`.
+    Revolute,
+    /// Translation by the coordinate (m) along `axis`.
+    Prismatic,
+}
+
+/// Joint limits: stored and validated, never used by the dynamics.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Limits {
+    /// Lowest position (rad or m).
+    pub lower: Option<f64>,
+    /// Highest position (rad or m).
+    pub upper: Option<f64>,
+    /// Largest speed magnitude (rad/s or m/s), positive.
+    pub velocity: Option<f64>,
+    /// Largest effort magnitude (N·m or N), positive.
+    pub effort: Option<f64>,
+}
+
+/// One elementary movable joint of a body (a `fixed` joint in the file adds none).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
     /// Joint (and coordinate) name; a safe Rust identifier.
     pub name: String,
-    /// Unit rotation axis, in the frame reached so far.
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Unit rotation or translation axis, in the frame reached so far.
     pub axis: [f64; 3],
-    /// Index of this joint's angle in `Model::coordinates`.
+    /// Index of this joint's coordinate in `Model::coordinates`.
     pub coordinate: usize,
+    /// Limits, if the file gives any.
+    pub limits: Option<Limits>,
 }
 
 /// One rigid body of the tree.
@@ -45,7 +71,11 @@ pub struct Body {
     pub parent: Option<usize>,
     /// Joint frame origin in the parent's frame.
     pub origin: [f64; 3],
-    /// Elementary rotations, applied in order.
+    /// Fixed rotation of the joint frame relative to the parent's frame (row-major; maps
+    /// joint-frame vectors to parent-frame vectors), applied after the `origin` translation and
+    /// before the joints. The identity unless the file gives `rpy` or `quaternion`.
+    pub rotation: [[f64; 3]; 3],
+    /// Elementary movable joints, applied in order; none means welded to the parent.
     pub joints: Vec<Joint>,
     /// Mass in kg.
     pub mass: f64,
@@ -106,13 +136,80 @@ impl Model {
         self.bodies.iter().map(|b| b.mass).sum()
     }
 
-    /// The dynamics part only, as canonical JSON (used to decide whether code must be regenerated).
+    /// Everything the equations of motion depend on, and nothing else (not the name, the
+    /// limits or the extra sections): two models with equal fingerprints have the same M, C
+    /// and G in the same coordinates.
     pub fn dynamics_fingerprint(&self) -> String {
+        let bodies: Vec<String> = self
+            .bodies
+            .iter()
+            .map(|b| {
+                let joints: Vec<String> = b
+                    .joints
+                    .iter()
+                    .map(|j| format!("{}:{:?}:{:?}:{}", j.name, j.kind, j.axis, j.coordinate))
+                    .collect();
+                format!(
+                    "{}<{:?}|{:?}|{:?}|{:?}|{}|{:?}|{:?}",
+                    b.name, b.parent, b.origin, b.rotation, joints, b.mass, b.com, b.inertia
+                )
+            })
+            .collect();
         format!(
-            "{}|{}|{:?}|{:?}|{:?}",
-            self.name, self.gravity, self.base, self.coordinates, self.bodies
+            "{}|{:?}|{:?}|{:?}",
+            self.gravity, self.base, self.coordinates, bodies
         )
     }
+
+    /// True when a body has a fixed rotation other than the identity.
+    pub fn has_rotated_origins(&self) -> bool {
+        self.bodies.iter().any(|b| b.rotation != IDENTITY)
+    }
+
+    /// True when a joint is prismatic.
+    pub fn has_prismatic_joints(&self) -> bool {
+        self.bodies
+            .iter()
+            .flat_map(|b| &b.joints)
+            .any(|j| j.kind == JointKind::Prismatic)
+    }
+}
+
+/// The 3×3 identity, the rotation of an origin without `rpy` or `quaternion`.
+pub const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// URDF's roll-pitch-yaw: `R = Rz(yaw) · Ry(pitch) · Rx(roll)` (fixed axes x, then y, then z).
+pub fn rpy_matrix(rpy: [f64; 3]) -> [[f64; 3]; 3] {
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
+/// The rotation of a unit quaternion `[w, x, y, z]`.
+pub fn quaternion_matrix(q: [f64; 4]) -> [[f64; 3]; 3] {
+    let [w, x, y, z] = q;
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
 }
 
 /// A rejected model file.
@@ -352,13 +449,10 @@ impl Parser<'_> {
                 "missing; only the first body (the root) may omit it",
             ));
         }
-        let origin = match obj.get("origin") {
-            None => [0.0; 3],
-            Some(_) => self.vec3(obj, &loc, "origin")?,
-        };
+        let (origin, rotation) = self.origin(obj, &loc)?;
         // The root's frame is the base frame (p_B is its origin): an offset there would mean
         // nothing to the generator and the reference, but would move the simulator's bodies.
-        if root && origin != [0.0; 3] {
+        if root && (origin != [0.0; 3] || rotation != IDENTITY) {
             return Err(self.err(
                 &loc,
                 "origin",
@@ -374,7 +468,15 @@ impl Parser<'_> {
                 return Err(self.err(&loc, "joints", "the root body cannot have joints"));
             }
             for (k, j) in arr.iter().enumerate() {
-                joints.push(self.joint(&loc, k, j, coords)?);
+                if let Some(joint) = self.joint(&loc, k, j, coords)? {
+                    joints.push(joint);
+                } else if arr.len() > 1 {
+                    return Err(self.err(
+                        &format!("{loc} joint #{k}"),
+                        "type",
+                        "a fixed joint must be its body's only joint",
+                    ));
+                }
             }
         }
         let mass = self.number(obj, &loc, "mass")?;
@@ -388,6 +490,7 @@ impl Parser<'_> {
                 name,
                 parent: None,
                 origin,
+                rotation,
                 joints,
                 mass,
                 com,
@@ -397,24 +500,124 @@ impl Parser<'_> {
         })
     }
 
+    /// `origin`: `[x, y, z]`, or `{"xyz": [3], "rpy": [3]}` / `{"xyz": [3], "quaternion":
+    /// [w, x, y, z]}` for a fixed rotation too.
+    fn origin(
+        &mut self,
+        obj: &Map<String, Value>,
+        loc: &str,
+    ) -> Result<([f64; 3], [[f64; 3]; 3]), ModelError> {
+        match obj.get("origin") {
+            None => Ok(([0.0; 3], IDENTITY)),
+            Some(Value::Object(o)) => {
+                let allowed = ["xyz", "rpy", "quaternion"];
+                for key in o.keys() {
+                    if !allowed.contains(&key.as_str()) {
+                        return Err(self.err(
+                            loc,
+                            &format!("origin.{key}"),
+                            format!("unknown field; expected one of {allowed:?}"),
+                        ));
+                    }
+                }
+                let xyz = match o.get("xyz") {
+                    None => [0.0; 3],
+                    Some(_) => self.vec3(o, loc, "xyz").map_err(|e| prefix(e, "origin."))?,
+                };
+                let rotation = match (o.get("rpy"), o.get("quaternion")) {
+                    (Some(_), Some(_)) => {
+                        return Err(self.err(
+                            loc,
+                            "origin",
+                            "give either 'rpy' or 'quaternion', not both",
+                        ));
+                    }
+                    (Some(_), None) => {
+                        rpy_matrix(self.vec3(o, loc, "rpy").map_err(|e| prefix(e, "origin."))?)
+                    }
+                    (None, Some(_)) => {
+                        let q = self
+                            .numbers::<4>(o, loc, "quaternion")
+                            .map_err(|e| prefix(e, "origin."))?;
+                        let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+                        if !(n > 1e-12) {
+                            return Err(self.err(
+                                loc,
+                                "origin.quaternion",
+                                "must be a non-zero [w, x, y, z]",
+                            ));
+                        }
+                        if (n - 1.0).abs() > 1e-12 {
+                            self.warnings.push(format!(
+                                "{}: {loc}: field 'origin.quaternion': normalized from length {n}",
+                                self.file
+                            ));
+                        }
+                        quaternion_matrix(q.map(|x| x / n))
+                    }
+                    (None, None) => IDENTITY,
+                };
+                Ok((xyz, rotation))
+            }
+            Some(_) => Ok((self.vec3(obj, loc, "origin")?, IDENTITY)),
+        }
+    }
+
+    /// One joint; `None` for a fixed joint (no coordinate, no motion).
     fn joint(
         &mut self,
         body: &str,
         k: usize,
         v: &Value,
         coords: &[String],
-    ) -> Result<Joint, ModelError> {
+    ) -> Result<Option<Joint>, ModelError> {
         let anon = format!("{body} joint #{k}");
         let obj = v
             .as_object()
             .ok_or_else(|| self.err(&anon, "", "must be a JSON object"))?;
         let name = self.identifier(obj, &anon, "name")?;
         let loc = format!("{body} joint '{name}'");
+        let allowed = ["name", "type", "axis", "limits"];
         for key in obj.keys() {
-            if key != "name" && key != "axis" {
-                return Err(self.err(&loc, key, "unknown field; expected \"name\" or \"axis\""));
+            if !allowed.contains(&key.as_str()) {
+                return Err(self.err(
+                    &loc,
+                    key,
+                    format!("unknown field; expected one of {allowed:?}"),
+                ));
             }
         }
+        let kind = match obj.get("type") {
+            None => JointKind::Revolute,
+            Some(_) => match self.string(obj, &loc, "type")? {
+                "revolute" => JointKind::Revolute,
+                "prismatic" => JointKind::Prismatic,
+                "fixed" => {
+                    if coords.contains(&name) {
+                        return Err(self.err(
+                            &loc,
+                            "name",
+                            "a fixed joint has no coordinate; remove it from 'coordinates'",
+                        ));
+                    }
+                    if obj.contains_key("axis") || obj.contains_key("limits") {
+                        return Err(self.err(
+                            &loc,
+                            "type",
+                            "a fixed joint takes no 'axis' or 'limits'",
+                        ));
+                    }
+                    return Ok(None);
+                }
+                other => {
+                    return Err(self.err(
+                        &loc,
+                        "type",
+                        format!("must be \"revolute\", \"prismatic\" or \"fixed\", got {other:?}"),
+                    ));
+                }
+            },
+        };
         let axis = self.vec3(obj, &loc, "axis")?;
         let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
         if !(norm > 1e-12) || !norm.is_finite() {
@@ -426,6 +629,11 @@ impl Parser<'_> {
                 self.file
             ));
         }
+        let limits = match obj.get("limits") {
+            None => None,
+            Some(Value::Object(l)) => Some(self.limits(l, &loc)?),
+            Some(_) => return Err(self.err(&loc, "limits", "must be an object")),
+        };
         let coordinate = coords.iter().position(|c| *c == name).ok_or_else(|| {
             self.err(
                 &loc,
@@ -433,11 +641,47 @@ impl Parser<'_> {
                 "joint is missing from the model's 'coordinates' list",
             )
         })?;
-        Ok(Joint {
+        Ok(Some(Joint {
             name,
+            kind,
             axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
             coordinate,
-        })
+            limits,
+        }))
+    }
+
+    fn limits(&self, l: &Map<String, Value>, loc: &str) -> Result<Limits, ModelError> {
+        let allowed = ["lower", "upper", "velocity", "effort"];
+        let mut out = Limits::default();
+        for (key, v) in l {
+            let field = format!("limits.{key}");
+            if !allowed.contains(&key.as_str()) {
+                return Err(self.err(
+                    loc,
+                    &field,
+                    format!("unknown field; expected one of {allowed:?}"),
+                ));
+            }
+            let x = v
+                .as_f64()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| self.err(loc, &field, "must be a finite number"))?;
+            match key.as_str() {
+                "lower" => out.lower = Some(x),
+                "upper" => out.upper = Some(x),
+                "velocity" | "effort" if !(x > 0.0) => {
+                    return Err(self.err(loc, &field, format!("must be positive, got {x}")));
+                }
+                "velocity" => out.velocity = Some(x),
+                _ => out.effort = Some(x),
+            }
+        }
+        if let (Some(lo), Some(hi)) = (out.lower, out.upper)
+            && lo > hi
+        {
+            return Err(self.err(loc, "limits", format!("lower ({lo}) is above upper ({hi})")));
+        }
+        Ok(out)
     }
 
     fn inertia(&self, obj: &Map<String, Value>, loc: &str) -> Result<[[f64; 3]; 3], ModelError> {
@@ -596,19 +840,28 @@ impl Parser<'_> {
         loc: &str,
         field: &str,
     ) -> Result<[f64; 3], ModelError> {
+        self.numbers::<3>(obj, loc, field)
+    }
+
+    fn numbers<const N: usize>(
+        &self,
+        obj: &Map<String, Value>,
+        loc: &str,
+        field: &str,
+    ) -> Result<[f64; N], ModelError> {
         let arr = obj
             .get(field)
             .ok_or_else(|| self.err(loc, field, "missing"))?
             .as_array()
-            .ok_or_else(|| self.err(loc, field, "must be an array of 3 numbers"))?;
-        if arr.len() != 3 {
+            .ok_or_else(|| self.err(loc, field, format!("must be an array of {N} numbers")))?;
+        if arr.len() != N {
             return Err(self.err(
                 loc,
                 field,
-                format!("must have 3 numbers, got {}", arr.len()),
+                format!("must have {N} numbers, got {}", arr.len()),
             ));
         }
-        let mut out = [0.0; 3];
+        let mut out = [0.0; N];
         for (o, x) in out.iter_mut().zip(arr) {
             *o = x
                 .as_f64()
@@ -619,6 +872,12 @@ impl Parser<'_> {
         }
         Ok(out)
     }
+}
+
+/// Puts `origin.` in front of a nested field's name.
+fn prefix(mut e: ModelError, p: &str) -> ModelError {
+    e.field = format!("{p}{}", e.field);
+    e
 }
 
 struct RawBody {
@@ -696,6 +955,41 @@ mod tests {
         assert_eq!(m.bodies.len(), 5);
         assert!((m.total_mass() - 0.030).abs() < 1e-12);
         assert!(m.warnings.is_empty());
+    }
+
+    #[test]
+    fn schema_additions_parse() {
+        let text = r#"{"name": "m", "gravity": 9.81, "base": "fixed", "coordinates": ["a", "s"],
+          "bodies": [
+            {"name": "root", "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]},
+            {"name": "arm", "parent": "root", "origin": {"xyz": [0, 0, 1], "rpy": [0, 0, 1.5707963267948966]},
+             "joints": [{"name": "a", "axis": [1, 0, 0], "limits": {"lower": -1, "upper": 1, "effort": 3}}],
+             "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]},
+            {"name": "slider", "parent": "arm", "origin": {"quaternion": [1, 0, 0, 0]},
+             "joints": [{"name": "s", "type": "prismatic", "axis": [0, 0, 2]}],
+             "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]},
+            {"name": "tip", "parent": "slider", "joints": [{"name": "weld", "type": "fixed"}],
+             "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]}
+          ]}"#;
+        let m = parse(text, "m.json").expect("valid");
+        let r = m.bodies[1].rotation;
+        assert!((r[0][1] + 1.0).abs() < 1e-15 && (r[1][0] - 1.0).abs() < 1e-15);
+        assert_eq!(
+            m.bodies[1].joints[0].limits.and_then(|l| l.effort),
+            Some(3.0)
+        );
+        assert_eq!(m.bodies[2].joints[0].kind, JointKind::Prismatic);
+        assert_eq!(m.bodies[2].rotation, IDENTITY);
+        assert!(m.bodies[3].joints.is_empty());
+        assert_eq!(m.warnings.len(), 1, "the prismatic axis was normalized");
+        let bad = text.replace(r#""lower": -1"#, r#""lower": 2"#);
+        let e = parse(&bad, "m.json").expect_err("lower > upper");
+        assert_eq!(e.field, "limits");
+        let bad = text.replace(
+            r#""type": "fixed""#,
+            r#""type": "fixed", "axis": [1, 0, 0]"#,
+        );
+        assert!(parse(&bad, "m.json").is_err());
     }
 
     #[test]
