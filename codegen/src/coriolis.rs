@@ -51,13 +51,16 @@ use crate::kinematics::{BodyFrames, Kinematics};
 use crate::model::Model;
 use crate::spatial::{self as sp, Inertia, M3, Sv, V3};
 
-/// Per-body Q and linear momentum p (root frame).
+/// Per-body Q and linear momentum p (root frame). `spread` is each body's κ from merging
+/// welded parts ([`crate::tree::Merged::spread`]): Q gains `κ S(ω)`, so that C is the sum of
+/// the parts' §4 terms.
 pub fn body_terms(
     model: &Model,
     a: &mut Arena,
     k: &Kinematics,
     bf: &BodyFrames,
     bi: &[BodyInertia],
+    spread: &[f64],
 ) -> Vec<(M3, V3)> {
     (0..model.bodies.len())
         .map(|f| {
@@ -88,6 +91,10 @@ pub fn body_terms(
                     e = a.sub(e, pc);
                     if r == col {
                         e = a.add(e, cp);
+                    } else if spread[f] != 0.0 {
+                        let sw = skew_entry(a, w, r, col);
+                        let ks = a.scale(spread[f], sw);
+                        e = a.add(e, ks);
                     }
                     q[r][col] = e;
                 }

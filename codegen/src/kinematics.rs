@@ -15,7 +15,7 @@
 //! numeric vector: zero offsets and axis components vanish in the [`crate::expr::Arena`].
 
 use crate::expr::{Arena, Id};
-use crate::model::Model;
+use crate::model::{self as model, JointKind, Model};
 use crate::spatial::{self as sp, M3, Sv, V3};
 use crate::trace::{Inputs, VarKind};
 
@@ -85,6 +85,10 @@ pub struct Kinematics {
     pub col: Vec<Sv>,
     /// Its time derivative V × S.
     pub col_dot: Vec<Sv>,
+    /// A point on each revolute column's axis line (the joint frame's origin when the joint
+    /// acts; zero for the base columns). A prismatic column has no line; its entry is the
+    /// origin before the slide.
+    pub col_origin: Vec<V3>,
     /// Body carrying each column (the root for the base columns).
     pub col_body: Vec<usize>,
     /// Columns that move each body, root first (a column's ancestors precede it).
@@ -118,6 +122,7 @@ pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics 
     let nv = model.nv();
     let base = sym.base_columns();
     let a = &mut sym.arena;
+    // sin/cos of every coordinate (a prismatic one's are never used, so never emitted).
     let sin: Vec<Id> = sym.theta.iter().map(|&t| a.sin(t)).collect();
     let cos: Vec<Id> = sym.theta.iter().map(|&t| a.cos(t)).collect();
     let mut k = Kinematics {
@@ -126,6 +131,7 @@ pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics 
         vel: Vec::with_capacity(nb),
         col: vec![Sv::ZERO; nv],
         col_dot: vec![Sv::ZERO; nv],
+        col_origin: vec![sp::Z3; nv],
         col_body: vec![0; nv],
         support: Vec::with_capacity(nb),
         children: vec![Vec::new(); nb],
@@ -175,31 +181,54 @@ pub fn kinematics(model: &Model, sym: &mut Symbols, with_u: bool) -> Kinematics 
         k.children[p].push(f);
         let off = sp::const3(a, body.origin);
         let off_b = sp::mv(a, &k.rot[p], off);
-        let o = sp::add3(a, k.origin[p], off_b);
+        let mut o = sp::add3(a, k.origin[p], off_b);
         let mut r = k.rot[p];
+        let mut wl = k.omega_local[p];
+        // The fixed rotation enters as numbers; the identity (every origin without rpy or a
+        // quaternion) is skipped, so it costs nothing.
+        if body.rotation != model::IDENTITY {
+            r = sp::mnm(a, &r, &body.rotation);
+            wl = sp::ntmv(a, &body.rotation, wl);
+        }
         let mut v = k.vel[p];
         let mut support = k.support[p].clone();
-        let mut wl = k.omega_local[p];
         for jt in &body.joints {
             let c = base + jt.coordinate;
             let ax = sp::const3(a, jt.axis);
             let axis = sp::mv(a, &r, ax);
-            let s = Sv {
-                top: axis,
-                bottom: sp::cross(a, o, axis),
+            let s = match jt.kind {
+                // A line through the current origin o: (a, o × a).
+                JointKind::Revolute => Sv {
+                    top: axis,
+                    bottom: sp::cross(a, o, axis),
+                },
+                // A pure translation: (0, a), wherever the origin is.
+                JointKind::Prismatic => Sv {
+                    top: sp::Z3,
+                    bottom: axis,
+                },
             };
             k.col[c] = s;
+            k.col_origin[c] = o;
             k.col_dot[c] = sp::cross_motion(a, v, s);
             k.col_body[c] = f;
             let sv = sp::sscale(a, vp[c], s);
             v = sp::sadd(a, v, sv);
-            let e = sp::rot(a, jt.axis, sin[jt.coordinate], cos[jt.coordinate]);
-            r = sp::mm(a, &r, &e);
-            // ω in the frame after the joint: Eᵀ ω + axis θ̇ (the axis is fixed by E).
-            let wr = sp::mtv(a, &e, wl);
-            let ax = sp::const3(a, jt.axis);
-            let aw = sp::scale3(a, vp[c], ax);
-            wl = sp::add3(a, wr, aw);
+            match jt.kind {
+                JointKind::Revolute => {
+                    let e = sp::rot(a, jt.axis, sin[jt.coordinate], cos[jt.coordinate]);
+                    r = sp::mm(a, &r, &e);
+                    // ω in the frame after the joint: Eᵀ ω + axis θ̇ (the axis is fixed by E).
+                    let wr = sp::mtv(a, &e, wl);
+                    let aw = sp::scale3(a, vp[c], ax);
+                    wl = sp::add3(a, wr, aw);
+                }
+                JointKind::Prismatic => {
+                    // The frame slides by q along the axis; its axes and ω stay.
+                    let d = sp::scale3(a, sym.theta[jt.coordinate], axis);
+                    o = sp::add3(a, o, d);
+                }
+            }
             support.push(c);
         }
         k.rot.push(r);

@@ -70,8 +70,11 @@ pub struct Report {
     pub nj: usize,
     /// Generalized velocities.
     pub nv: usize,
-    /// Bodies in the tree.
+    /// Bodies in the tree, as written in the model file.
     pub bodies: usize,
+    /// Of these, welded bodies merged into their parent's inertia at generation time (they
+    /// cost no recursion step).
+    pub welded: usize,
     /// Nodes in the expression DAG after tracing (all functions).
     pub dag_nodes: usize,
     /// Per-function operation counts, in the order above.
@@ -196,7 +199,13 @@ pub const SHARED_CORIOLIS_MIN_BODIES: usize = 24;
 pub const VARIANT_LARGE: u8 = 0;
 
 /// Traces, checks and emits one validated model.
-pub fn generate(model: &model::Model) -> Result<Generated, Error> {
+///
+/// Welded bodies are merged into the body they are welded to first ([`tree::merge_welded`]):
+/// the emitted recursive trace runs on the merged tree, and the §4 cross-check on the model as
+/// written, so the merge is checked too.
+pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
+    let merged = tree::merge_welded(model_as_written).model;
+    let model = &merged;
     if model.bodies.len() > MAX_BODIES {
         return Err(Error::Emit(format!(
             "model '{}': {} bodies exceed the generator's limit of {MAX_BODIES} bodies \
@@ -205,14 +214,7 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             model.bodies.len()
         )));
     }
-    // Interim guard until the kinematics passes handle them (issue 11).
-    if model.has_rotated_origins() || model.has_prismatic_joints() {
-        return Err(Error::Emit(format!(
-            "model '{}': rotated origins and prismatic joints are not supported by the generator yet",
-            model.name
-        )));
-    }
-    let (mut traced, alt) = recursive::trace(model);
+    let (mut traced, alt) = recursive::trace(model_as_written);
     let dag_nodes = traced.arena.len();
     let residuals = check::check(&model.name, &traced, check::DEFAULT_STATES, CHECK_SEED)
         .map_err(Error::Check)?;
@@ -234,8 +236,8 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         .map_err(Error::Check)?;
     }
     drop(alt_traced);
-    let cross_check = if model.bodies.len() <= CROSS_CHECK_MAX_BODIES {
-        let reference = trace::trace(model);
+    let cross_check = if model_as_written.bodies.len() <= CROSS_CHECK_MAX_BODIES {
+        let reference = trace::trace(model_as_written);
         check::agree(
             &model.name,
             &traced,
@@ -245,7 +247,7 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
         )
         .map_err(Error::Check)?
     } else {
-        check::CrossCheck::skipped(model.bodies.len(), CROSS_CHECK_MAX_BODIES)
+        check::CrossCheck::skipped(model_as_written.bodies.len(), CROSS_CHECK_MAX_BODIES)
     };
     let flat = |m: &Vec<Vec<expr::Id>>| -> Vec<expr::Id> { m.iter().flatten().copied().collect() };
     let cat = |parts: &[&[expr::Id]]| -> Vec<expr::Id> { parts.concat() };
@@ -311,7 +313,8 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             delegate: (k == 1 && share_coriolis).then_some(("mass_coriolis_gravity", 1)),
         })
         .collect();
-    let source = emit::emit_module(model, &traced, &specs, VERSION).map_err(Error::Emit)?;
+    let source =
+        emit::emit_module(model_as_written, &traced, &specs, VERSION).map_err(Error::Emit)?;
     let functions: Vec<FunctionReport> = specs
         .iter()
         .map(|s| FunctionReport {
@@ -332,7 +335,8 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             floating: traced.floating,
             nj: traced.nj,
             nv: traced.nv,
-            bodies: model.bodies.len(),
+            bodies: model_as_written.bodies.len(),
+            welded: model_as_written.bodies.len() - model.bodies.len(),
             dag_nodes,
             functions,
             ops_mcg,
@@ -341,7 +345,7 @@ pub fn generate(model: &model::Model) -> Result<Generated, Error> {
             ops_observer_fused,
             check: residuals,
             cross_check,
-            warnings: model.warnings.clone(),
+            warnings: model_as_written.warnings.clone(),
         },
     })
 }

@@ -20,7 +20,11 @@ use crate::{coriolis, crba, momentum, rnea};
 
 /// Traces M, C, G and the three vectors of a validated model with the recursive algorithms;
 /// also returns the [`Alternative`] forms of the vectors that contain G.
-pub fn trace(model: &Model) -> (Traced, Alternative) {
+///
+/// Welded bodies are merged first ([`crate::tree::merge_welded`]): they cost no recursion step.
+pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
+    let merged = crate::tree::merge_welded(model_as_written);
+    let model = &merged.model;
     let mut sym = Symbols::new(model);
     // Without u for M, C, G and C v + G; with it for the momentum and Cᵀv (see
     // `kinematics::kinematics`).
@@ -36,7 +40,7 @@ pub fn trace(model: &Model) -> (Traced, Alternative) {
     let ic = crba::composite(model, a, &kin, &own);
     let g_cols = crba::column_forces(a, &kin, &ic);
     let mut mp = crba::mass_matrix(a, &kin, &g_cols);
-    let terms = coriolis::body_terms(model, a, &kin, &bf, &bi);
+    let terms = coriolis::body_terms(model, a, &kin, &bf, &bi, &merged.spread);
     let mut cp = coriolis::coriolis_matrix(model, a, &kin, &ic, &g_cols, &terms);
     // Gravity direction in root axes: γ = R_Bᵀ e3 (the third row of R_B).
     let gamma = if floating {

@@ -11,11 +11,12 @@
 //!
 //! G alone needs no recursion over accelerations: with the subtree's mass m_b and first
 //! moment `(m c)_b`, `G'_j = S_jᵀ (g (m c)_b × γ, g m_b γ) = g a_j · (((m c)_b − m_b o_j) × γ)`
-//! for a revolute column S_j = (a_j, o_j × a_j): O(N) operations.
+//! for a revolute column S_j = (a_j, o_j × a_j), and `G'_j = g m_b γ · a_j` for a prismatic
+//! column S_j = (0, a_j): O(N) operations.
 
 use crate::expr::{Arena, Id};
 use crate::kinematics::{BodyFrames, Kinematics};
-use crate::model::Model;
+use crate::model::{JointKind, Model};
 use crate::spatial::{self as sp, Inertia, Sv, V3};
 
 /// G' (primed rows; the base's u rows are g m γ).
@@ -50,9 +51,9 @@ pub fn gravity(
                 return a.mul(mg, d);
             }
             // Lever from the joint's line: (m c)_b − m_b o, with o on the axis. A column
-            // (a, b) has b = o × a, so any o on the line works; the body origin is the one
-            // kinematics used.
-            let o = k.origin[b];
+            // (a, b) has b = o × a, so any o on the line works; kinematics records the one
+            // it used.
+            let o = k.col_origin[j];
             let mb = a.constant(mass[b]);
             let mo = sp::scale3(a, mb, o);
             let d = sp::sub3(a, mc[b], mo);
@@ -138,7 +139,8 @@ pub fn bias(
 /// `G'_j = (g γ_j) · (a_j × d_j)`, with γ_j the world's up and d_j the subtree's first mass
 /// moment about the joint's origin, both in the frame just after joint j. γ is carried down
 /// the chain and d up it by one elementary rotation per joint, so a principal axis costs a
-/// few operations per joint. The floating base's rows are `(m c)_tree × g γ` (angular) and
+/// few operations per joint (a fixed origin rotation costs one numeric rotation each way, a
+/// prismatic joint shifts d by m q a). The floating base's rows are `(m c)_tree × g γ` (angular) and
 /// `g m γ` (linear, replaced by `g m e3` in the world frame).
 pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g: f64) -> Vec<Id> {
     let nb = model.bodies.len();
@@ -161,12 +163,22 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
             Some(p) => gamma_body[p],
             None => gg,
         };
+        if body.rotation != crate::model::IDENTITY {
+            x = sp::ntmv(a, &body.rotation, x);
+        }
         let mut gj = Vec::new();
         let mut rs = Vec::new();
         for jt in &body.joints {
-            let (s, c) = trig(a, jt.coordinate);
-            let e = sp::rot(a, jt.axis, s, c);
-            x = sp::mtv(a, &e, x);
+            // A prismatic joint turns nothing: γ stays (its entry in `rs` is unused).
+            let e = match jt.kind {
+                JointKind::Revolute => {
+                    let (s, c) = trig(a, jt.coordinate);
+                    let e = sp::rot(a, jt.axis, s, c);
+                    x = sp::mtv(a, &e, x);
+                    e
+                }
+                JointKind::Prismatic => sp::identity(),
+            };
             gj.push(x);
             rs.push(e);
         }
@@ -189,12 +201,30 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
         let mut x = d[f];
         for (k, jt) in body.joints.iter().enumerate().rev() {
             let ax = sp::const3(a, jt.axis);
-            let axd = sp::cross(a, ax, x);
-            out[base + jt.coordinate] = sp::dot3(a, gamma_joint[f][k], axd);
-            x = sp::mv(a, &rots[f][k], x);
+            match jt.kind {
+                JointKind::Revolute => {
+                    let axd = sp::cross(a, ax, x);
+                    out[base + jt.coordinate] = sp::dot3(a, gamma_joint[f][k], axd);
+                    x = sp::mv(a, &rots[f][k], x);
+                }
+                JointKind::Prismatic => {
+                    // S = (0, a): G = m_subtree g γ · a. Before the slide the origin sits
+                    // q·a behind, so the first moment about it gains m_subtree q a.
+                    let ga = sp::dot3(a, gamma_joint[f][k], ax);
+                    let mk = a.constant(mass[f]);
+                    out[base + jt.coordinate] = a.mul(mk, ga);
+                    let q = a.var_id((theta0 + jt.coordinate) as u32);
+                    let mq = a.mul(mk, q);
+                    let shift = sp::scale3(a, mq, ax);
+                    x = sp::add3(a, x, shift);
+                }
+            }
         }
         if let Some(p) = body.parent {
-            // Moment about the parent's origin: add m_subtree · origin.
+            // Into the parent's axes, then about the parent's origin: add m_subtree · origin.
+            if body.rotation != crate::model::IDENTITY {
+                x = sp::nmv(a, &body.rotation, x);
+            }
             let o = body.origin;
             let mo = sp::const3(a, [mass[f] * o[0], mass[f] * o[1], mass[f] * o[2]]);
             let moved = sp::add3(a, x, mo);

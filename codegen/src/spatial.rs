@@ -144,6 +144,29 @@ pub fn nmv(a: &mut Arena, m: &[[f64; 3]; 3], x: V3) -> V3 {
     out
 }
 
+/// A numeric matrix transposed times a symbolic vector, mᵀ x.
+pub fn ntmv(a: &mut Arena, m: &[[f64; 3]; 3], x: V3) -> V3 {
+    let t = [
+        [m[0][0], m[1][0], m[2][0]],
+        [m[0][1], m[1][1], m[2][1]],
+        [m[0][2], m[1][2], m[2][2]],
+    ];
+    nmv(a, &t, x)
+}
+
+/// A symbolic matrix times a numeric one, x m (a fixed rotation of a body's origin; zero
+/// entries fold away).
+pub fn mnm(a: &mut Arena, x: &M3, m: &[[f64; 3]; 3]) -> M3 {
+    let mut out = [[ZERO; 3]; 3];
+    for (r, row) in out.iter_mut().enumerate() {
+        for (c, o) in row.iter_mut().enumerate() {
+            let col = const3(a, [m[0][c], m[1][c], m[2][c]]);
+            *o = a.dot(&x[r], &col);
+        }
+    }
+    out
+}
+
 /// Rotation by θ (given as s = sin θ, c = cos θ) about the unit axis `axis`:
 /// R = (I − aaᵀ) c + S(a) s + aaᵀ, numeric coefficients folded first so that a principal
 /// axis gives the familiar sparse matrix exactly.

@@ -17,7 +17,7 @@
 //! `M_ṗṗ = Σ m I₃` and `G_ṗ = Σ m g e3` (that is where `R_B R_Bᵀ = I` is used).
 
 use crate::expr::{Arena, Id, ONE, ZERO};
-use crate::model::Model;
+use crate::model::{JointKind, Model};
 use crate::tree::Tree;
 use std::collections::HashMap;
 
@@ -303,10 +303,15 @@ pub fn trace(model: &Model) -> Traced {
     let mut origin: Vec<V3> = Vec::with_capacity(nb); // body frame origin, base frame
     let mut wcols: Vec<Vec<V3>> = Vec::with_capacity(nb); // W' in the body's frame
     let mut axis_b: Vec<V3> = vec![[ZERO; 3]; nj]; // joint axis, base frame
-    // Body owning each joint (the joint axis passes through that body's origin).
+    // Body owning each joint, and where each revolute axis passes: o_pre of that body plus
+    // the slide of its earlier prismatic joints.
     let mut joint_body: Vec<usize> = vec![0; nj];
-    // o_F − o_G for every ancestor G of F (and G = F), built along the path so that the
-    // constant offsets never have to cancel symbolically.
+    let mut joint_pivot: Vec<(usize, V3)> = Vec::with_capacity(nj);
+    let mut kind = vec![JointKind::Revolute; nj];
+    for jt in model.bodies.iter().flat_map(|b| &b.joints) {
+        kind[jt.coordinate] = jt.kind;
+    }
+    // o_F − o_pre,G for every ancestor G of F (and G = F): see the body loop.
     let mut orel: Vec<Vec<(usize, V3)>> = Vec::with_capacity(nb);
     let mut terms: Vec<BodyTerms> = Vec::with_capacity(nb);
 
@@ -326,37 +331,67 @@ pub fn trace(model: &Model) -> Traced {
         };
         let off = o.const3(body.origin);
         let off_b = o.mv(&r_parent, off);
-        let mut rel: Vec<(usize, V3)> = vec![(f, [ZERO; 3])];
-        if let Some(p) = body.parent {
-            for &(g, d) in &orel[p] {
-                rel.push((g, o.add3(d, off_b)));
-            }
-        }
-        let o_f = o.add3(o_parent, off_b);
-        // Elementary rotations in order; axes of each joint in the base frame.
+        // The fixed rotation of the origin (numbers; skipped when it is the identity).
         let mut r_acc = r_parent;
+        if body.rotation != crate::model::IDENTITY {
+            let rc: M3 = body.rotation.map(|row| row.map(|x| o.c(x)));
+            r_acc = o.mm(&r_parent, &rc);
+        }
+        // Elementary joints in order; axes of each joint in the base frame. A prismatic joint
+        // slides the frame by q along its axis: `disp` is the slide so far, from the joint
+        // frame's origin before any joint (o_pre), and `pivot[c]` where revolute joint c acts.
+        let mut disp = [ZERO; 3];
+        let mut pivot: Vec<(usize, V3)> = Vec::new();
         let mut locals: Vec<M3> = Vec::new();
         for jt in &body.joints {
             let c = jt.coordinate;
             let ax = o.const3(jt.axis);
             axis_b[c] = o.mv(&r_acc, ax);
             joint_body[c] = f;
-            let r = o.rot(jt.axis, sin[c], cos[c]);
-            r_acc = o.mm(&r_acc, &r);
-            locals.push(r);
+            match jt.kind {
+                JointKind::Revolute => {
+                    pivot.push((c, disp));
+                    let r = o.rot(jt.axis, sin[c], cos[c]);
+                    r_acc = o.mm(&r_acc, &r);
+                    locals.push(r);
+                }
+                JointKind::Prismatic => {
+                    let d = o.scale3(theta[c], axis_b[c]);
+                    disp = o.add3(disp, d);
+                    locals.push(identity());
+                }
+            }
         }
+        joint_pivot.extend(pivot);
+        // o_F − o_pre,G for every ancestor G of F (and G = F), built along the path so that
+        // the constant offsets never have to cancel symbolically.
+        let mut rel: Vec<(usize, V3)> = vec![(f, disp)];
+        if let Some(p) = body.parent {
+            for &(g, d) in &orel[p] {
+                let t = o.add3(d, off_b);
+                rel.push((g, o.add3(t, disp)));
+            }
+        }
+        let o_pre = o.add3(o_parent, off_b);
+        let o_f = o.add3(o_pre, disp);
         // Relative rotation parent → body and the joint axes seen in the body frame.
         let mut r_rel = identity();
+        if body.rotation != crate::model::IDENTITY {
+            r_rel = body.rotation.map(|row| row.map(|x| o.c(x)));
+        }
         for r in &locals {
             r_rel = o.mm(&r_rel, r);
         }
         let mut w: Vec<V3> = w_parent.iter().map(|&col| o.mtv(&r_rel, col)).collect();
-        // Own joints: axis a_k mapped through the rotations after it.
+        // Own revolute joints: axis a_k mapped through the rotations after it (a prismatic
+        // joint turns nothing: its W column is zero).
         let mut suffix = identity();
         for (k, jt) in body.joints.iter().enumerate().rev() {
-            let ax = o.const3(jt.axis);
-            w[jcol(jt.coordinate)] = o.mtv(&suffix, ax);
-            suffix = o.mm(&locals[k], &suffix);
+            if jt.kind == JointKind::Revolute {
+                let ax = o.const3(jt.axis);
+                w[jcol(jt.coordinate)] = o.mtv(&suffix, ax);
+                suffix = o.mm(&locals[k], &suffix);
+            }
         }
         // CoM in the base frame and its Jacobian columns.
         let com = o.const3(body.com);
@@ -374,10 +409,20 @@ pub fn trace(model: &Model) -> Traced {
             j[5] = [ZERO, ZERO, ONE];
         }
         for &c in &tree.support[f] {
-            // s_F − o_G = (o_F − o_G) + R_F com_F.
+            if kind[c] == JointKind::Prismatic {
+                // A slide moves every point of the subtree along the axis.
+                j[jcol(c)] = axis_b[c];
+                continue;
+            }
+            // s_F − x_c = (o_F − o_pre,G) + R_F com_F − (x_c − o_pre,G), x_c on the axis.
             let g = joint_body[c];
             let d = rel.iter().find(|(x, _)| *x == g).map_or([ZERO; 3], |x| x.1);
-            let lever = o.add3(d, com_b);
+            let piv = joint_pivot
+                .iter()
+                .find(|(x, _)| *x == c)
+                .map_or([ZERO; 3], |x| x.1);
+            let t = o.add3(d, com_b);
+            let lever = o.sub3(t, piv);
             j[jcol(c)] = o.cross(axis_b[c], lever);
         }
         rbf.push(r_acc);

@@ -1,11 +1,196 @@
 //! Stage 2: the kinematic tree.
 //!
-//! A validated [`Model`] lists bodies parents-first. This stage adds what the
-//! tracer needs about the topology: each body's children, its ancestor chain,
-//! and its *support*, the joint coordinates that move it. Columns outside a
-//! body's support are structurally zero, so the tracer never builds them.
+//! A validated [`Model`] lists bodies parents-first. This stage first merges every welded
+//! body (no joints: none in the file, or a `fixed` joint) into the body it is welded to
+//! ([`merge_welded`]), so that it costs no recursion step, then adds what the tracer needs
+//! about the topology: each body's children, its ancestor chain, and its *support*, the joint
+//! coordinates that move it. Columns outside a body's support are structurally zero, so the
+//! tracer never builds them.
 
-use crate::model::{Base, Model};
+use crate::model::{Base, IDENTITY, Model};
+
+type Mat = [[f64; 3]; 3];
+
+fn mat_mul(a: &Mat, b: &Mat) -> Mat {
+    let mut out = [[0.0; 3]; 3];
+    for (r, row) in out.iter_mut().enumerate() {
+        for (c, o) in row.iter_mut().enumerate() {
+            *o = a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c];
+        }
+    }
+    out
+}
+
+fn mat_vec(a: &Mat, x: [f64; 3]) -> [f64; 3] {
+    [
+        a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2],
+        a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2],
+        a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2],
+    ]
+}
+
+/// The rigid placement of a frame in another: `x_outer = p + R x_inner`.
+#[derive(Clone, Copy)]
+struct Pose {
+    p: [f64; 3],
+    r: Mat,
+}
+
+impl Pose {
+    const IDENTITY: Pose = Pose {
+        p: [0.0; 3],
+        r: IDENTITY,
+    };
+
+    /// This pose followed by Trans(origin) · Rot(rotation).
+    fn then(&self, origin: [f64; 3], rotation: &Mat) -> Pose {
+        // An identity rotation is passed through exactly (no rounding from the product).
+        let ro = mat_vec(&self.r, origin);
+        Pose {
+            p: [self.p[0] + ro[0], self.p[1] + ro[1], self.p[2] + ro[2]],
+            r: if *rotation == IDENTITY {
+                self.r
+            } else if self.r == IDENTITY {
+                *rotation
+            } else {
+                mat_mul(&self.r, rotation)
+            },
+        }
+    }
+}
+
+/// The same dynamics with every welded body merged into the body it is welded to.
+///
+/// A non-root body without joints moves rigidly with its nearest ancestor that has joints (or
+/// the root). Its mass, centre of mass and inertia are added to that body's, in that body's
+/// frame: with member k at pose (p_k, R_k), mass m_k, CoM c_k and inertia I_k about it,
+/// `m = Σ m_k`, `c = Σ m_k (p_k + R_k c_k) / m` and, by the parallel-axis theorem,
+/// `I = Σ R_k I_k R_kᵀ + m_k (|d_k|² 1 − d_k d_kᵀ)` with `d_k = p_k + R_k c_k − c`. The
+/// welded body's children are re-attached to that body with their origins and rotations
+/// composed through the welded frames. Coordinates, their order and the body order of the
+/// kept bodies are unchanged, so M, C and G are the same functions of the same (q, v). A model
+/// with no welded body comes back unchanged.
+///
+/// M, G, C v and the momentum of the merged tree equal those of the tree as written. The §4
+/// Coriolis matrix is a sum over bodies, and the merged body's term differs from its parts'
+/// sum by a skew term (see [`Merged::spread`]); [`crate::coriolis`] adds it back, so C is
+/// entry for entry the C of the model as written.
+pub fn merge_welded(model: &Model) -> Merged {
+    let n = model.bodies.len();
+    let welded = |i: usize| model.bodies[i].parent.is_some() && model.bodies[i].joints.is_empty();
+    if !(0..n).any(welded) {
+        return Merged {
+            model: model.clone(),
+            spread: vec![0.0; n],
+        };
+    }
+    // For each body: the kept body it moves with, and its frame's pose in that body's frame.
+    let mut keeper = vec![0usize; n];
+    let mut pose = vec![Pose::IDENTITY; n];
+    let mut index = vec![usize::MAX; n];
+    let mut bodies = Vec::with_capacity(n);
+    for (i, b) in model.bodies.iter().enumerate() {
+        match b.parent {
+            Some(p) if welded(i) => {
+                keeper[i] = keeper[p];
+                pose[i] = pose[p].then(b.origin, &b.rotation);
+            }
+            parent => {
+                keeper[i] = i;
+                let mut kept = b.clone();
+                if let Some(p) = parent {
+                    let placed = pose[p].then(b.origin, &b.rotation);
+                    kept.parent = Some(index[keeper[p]]);
+                    kept.origin = placed.p;
+                    kept.rotation = placed.r;
+                }
+                index[i] = bodies.len();
+                bodies.push(kept);
+            }
+        }
+    }
+    let mut spread = vec![0.0; bodies.len()];
+    for (k, kept) in bodies.iter_mut().enumerate() {
+        let members: Vec<usize> = (0..n).filter(|&i| index[keeper[i]] == k).collect();
+        if members.len() == 1 {
+            continue;
+        }
+        // Each member's CoM in the kept body's frame.
+        let parts: Vec<(f64, [f64; 3], Mat)> = members
+            .iter()
+            .map(|&i| {
+                let b = &model.bodies[i];
+                let rc = mat_vec(&pose[i].r, b.com);
+                let c = [
+                    pose[i].p[0] + rc[0],
+                    pose[i].p[1] + rc[1],
+                    pose[i].p[2] + rc[2],
+                ];
+                let rot = &pose[i].r;
+                let rt = [
+                    [rot[0][0], rot[1][0], rot[2][0]],
+                    [rot[0][1], rot[1][1], rot[2][1]],
+                    [rot[0][2], rot[1][2], rot[2][2]],
+                ];
+                (b.mass, c, mat_mul(&mat_mul(rot, &b.inertia), &rt))
+            })
+            .collect();
+        let m: f64 = parts.iter().map(|x| x.0).sum();
+        let mut c = [0.0; 3];
+        for (mk, ck, _) in &parts {
+            for a in 0..3 {
+                c[a] += mk * ck[a] / m;
+            }
+        }
+        let mut inertia = [[0.0; 3]; 3];
+        for (mk, ck, ik) in &parts {
+            let d = [ck[0] - c[0], ck[1] - c[1], ck[2] - c[2]];
+            let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            spread[k] += mk * dd;
+            for r in 0..3 {
+                for col in 0..3 {
+                    let delta = if r == col { dd } else { 0.0 };
+                    inertia[r][col] += ik[r][col] + mk * (delta - d[r] * d[col]);
+                }
+            }
+        }
+        // Exactly symmetric, as the model's inertias are.
+        for r in 0..3 {
+            for col in 0..r {
+                let x = 0.5 * (inertia[r][col] + inertia[col][r]);
+                inertia[r][col] = x;
+                inertia[col][r] = x;
+            }
+        }
+        kept.mass = m;
+        kept.com = c;
+        kept.inertia = inertia;
+    }
+    Merged {
+        model: Model {
+            bodies,
+            ..model.clone()
+        },
+        spread,
+    }
+}
+
+/// A model with its welded bodies merged ([`merge_welded`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Merged {
+    /// The merged model: only the root and bodies with joints.
+    pub model: Model,
+    /// Per merged body, `κ = Σ_k m_k |d_k|²` over its parts (d_k: part k's CoM from the
+    /// merged CoM); 0 for a body that absorbed nothing.
+    ///
+    /// Why it is needed: for parts moving rigidly with angular velocity ω, the per-body
+    /// matrices Q of [`crate::coriolis`] add up to the merged body's Q plus `κ S(ω)`. With
+    /// `D = Σ m_k d_k d_kᵀ`, the parts' parallel-axis inertia is `tr D 1 − D`,
+    /// `Σ m_k ċ_k c_kᵀ = m ċ cᵀ + S(ω) D` and `Σ c_k · p_k = c · p` (since Σ m_k d_k = 0), so
+    /// `Σ Q_k − Q = (tr D − D) S(ω) + S((tr D − D) ω) − S(ω) D = tr D S(ω)` by the identity
+    /// `D S(ω) + S(ω) D = S((tr D) ω − D ω)` for a symmetric D.
+    pub spread: Vec<f64>,
+}
 
 /// Topology of a model's body tree.
 #[derive(Clone, Debug, PartialEq)]

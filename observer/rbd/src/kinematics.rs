@@ -3,11 +3,17 @@
 //! a world-frame wrench (observer/doc/DESIGN.md §2, §4).
 //!
 //! This is deliberately small and allocation-free after construction: the rig simulator calls
-//! it several times per step. It follows the conventions of observer/doc/DESIGN.md §2: a body's joints are
-//! elementary rotations about axes given in the frame reached so far, all at the body's joint
-//! frame origin; `v = [ω_B (body), ṗ_B (world), θ̇]` for a floating base.
+//! it several times per step. It follows the conventions of observer/doc/DESIGN.md §2 and the
+//! model schema: body frame = parent frame · Trans(origin) · Rot(rotation) · J₁(q₁) · J₂(q₂) …,
+//! where a revolute joint rotates by q about its axis and a prismatic joint translates by q
+//! along it, each axis given in the frame reached so far; `v = [ω_B (body), ṗ_B (world), θ̇]`
+//! for a floating base.
+//!
+//! Callers that need a joint's effect on a point use [`Kinematics::joint_column`] (the motion
+//! column of a coordinate) or [`Kinematics::add_point_wrench`] (the generalized force of a
+//! force and moment applied at a point), which are right for both joint kinds.
 
-use model::{Base, Model};
+use model::{Base, JointKind, Model};
 use nalgebra::{Matrix3, Vector3};
 
 /// Rotation by `angle` about the unit `axis` (Rodrigues), with the generated code's sin/cos:
@@ -43,18 +49,20 @@ pub fn exp_so3(phi: &Vector3<f64>) -> Matrix3<f64> {
     }
 }
 
-/// One joint: a rotation about `axis` by the angle of coordinate `coord`.
+/// One joint: a rotation about `axis` by the angle of coordinate `coord`, or (prismatic) a
+/// translation along `axis` by it.
 #[derive(Clone, Debug)]
 struct KJoint {
     axis: Vector3<f64>,
     coord: usize,
+    prismatic: bool,
     /// `Some((k, sign))` when the axis is exactly sign·e_k: the rotation then only mixes two
     /// columns of the frame (what every Aerobat joint is), instead of a full 3×3 product.
     elementary: Option<(usize, f64)>,
 }
 
 impl KJoint {
-    fn new(axis: Vector3<f64>, coord: usize) -> Self {
+    fn new(axis: Vector3<f64>, coord: usize, prismatic: bool) -> Self {
         let elementary = (0..3).find_map(|k| {
             let others_zero = (0..3).all(|i| i == k || axis[i] == 0.0);
             (others_zero && axis[k].abs() == 1.0).then(|| (k, axis[k]))
@@ -62,6 +70,7 @@ impl KJoint {
         KJoint {
             axis,
             coord,
+            prismatic,
             elementary,
         }
     }
@@ -100,6 +109,8 @@ impl KJoint {
 struct KBody {
     parent: Option<usize>,
     origin: Vector3<f64>,
+    /// The fixed rotation after `origin` (None for the identity, which then costs nothing).
+    rotation: Option<Matrix3<f64>>,
     /// The body's joints in application order.
     joints: Vec<KJoint>,
     /// Coordinates of this body and all its ancestors (the joints that move it).
@@ -114,6 +125,8 @@ pub struct Kinematics {
     bodies: Vec<KBody>,
     /// Body that owns each coordinate's joint.
     coord_body: Vec<usize>,
+    /// True for a prismatic coordinate.
+    prismatic: Vec<bool>,
 }
 
 /// World-frame poses and velocities of every body (scratch; one per thread).
@@ -129,6 +142,10 @@ pub struct Frames {
     pub velocity: Vec<Vector3<f64>>,
     /// Each coordinate's joint axis, world frame.
     pub axis: Vec<Vector3<f64>>,
+    /// World position of the joint frame's origin where each coordinate's joint acts: a point
+    /// of a revolute joint's axis line (a body's joints after a prismatic one act at the slid
+    /// origin, so this is not always the body's origin).
+    pub joint_origin: Vec<Vector3<f64>>,
     /// R_B of the root.
     pub base_rotation: Matrix3<f64>,
     /// p_B of the root.
@@ -140,11 +157,16 @@ impl Kinematics {
     pub fn new(model: &Model) -> Self {
         let mut bodies: Vec<KBody> = Vec::with_capacity(model.bodies.len());
         let mut coord_body = vec![0; model.nj()];
+        let mut prismatic = vec![false; model.nj()];
         for (i, b) in model.bodies.iter().enumerate() {
             let joints: Vec<KJoint> = b
                 .joints
                 .iter()
-                .map(|j| KJoint::new(Vector3::from(j.axis), j.coordinate))
+                .map(|j| {
+                    let p = j.kind == JointKind::Prismatic;
+                    prismatic[j.coordinate] = p;
+                    KJoint::new(Vector3::from(j.axis), j.coordinate, p)
+                })
                 .collect();
             let mut chain = b
                 .parent
@@ -154,9 +176,16 @@ impl Kinematics {
                 chain.push(j.coord);
                 coord_body[j.coord] = i;
             }
+            let r = b.rotation;
             bodies.push(KBody {
                 parent: b.parent,
                 origin: Vector3::from(b.origin),
+                rotation: (r != model::IDENTITY).then(|| {
+                    Matrix3::new(
+                        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1],
+                        r[2][2],
+                    )
+                }),
                 joints,
                 chain,
             });
@@ -166,6 +195,7 @@ impl Kinematics {
             nj: model.nj(),
             bodies,
             coord_body,
+            prismatic,
         }
     }
 
@@ -184,6 +214,17 @@ impl Kinematics {
         self.coord_body[c]
     }
 
+    /// True when coordinate `c` is a prismatic joint (a slide, in m) rather than a revolute
+    /// one (an angle, in rad).
+    pub fn is_prismatic(&self, c: usize) -> bool {
+        self.prismatic[c]
+    }
+
+    /// True when coordinate `c` moves `body` (its joint belongs to the body or an ancestor).
+    pub fn moves(&self, c: usize, body: usize) -> bool {
+        self.bodies[body].chain.contains(&c)
+    }
+
     /// Scratch frames sized for this tree.
     pub fn frames(&self) -> Frames {
         let n = self.bodies.len();
@@ -193,6 +234,7 @@ impl Kinematics {
             omega: vec![Vector3::zeros(); n],
             velocity: vec![Vector3::zeros(); n],
             axis: vec![Vector3::zeros(); self.nj],
+            joint_origin: vec![Vector3::zeros(); self.nj],
             base_rotation: Matrix3::identity(),
             base_position: Vector3::zeros(),
         }
@@ -223,7 +265,7 @@ impl Kinematics {
         f.base_rotation = rb;
         f.base_position = pb;
         for (i, b) in self.bodies.iter().enumerate() {
-            let (mut r, o, mut w, vel) = match b.parent {
+            let (mut r, mut o, mut w, mut vel) = match b.parent {
                 None => (rb, pb + rb * b.origin, wb, vb + wb.cross(&(rb * b.origin))),
                 Some(p) => {
                     let lever = f.rotation[p] * b.origin;
@@ -235,12 +277,23 @@ impl Kinematics {
                     )
                 }
             };
+            if let Some(rot) = &b.rotation {
+                r *= rot;
+            }
             for j in &b.joints {
                 let c = j.coord;
                 let axis = j.world_axis(&r);
                 f.axis[c] = axis;
-                w += axis * v[off + c];
-                j.rotate(&mut r, joints[c]);
+                f.joint_origin[c] = o;
+                if j.prismatic {
+                    // The frame slides: its origin moves by q·axis, at ω × d + axis q̇ more.
+                    let d = axis * joints[c];
+                    vel += w.cross(&d) + axis * v[off + c];
+                    o += d;
+                } else {
+                    w += axis * v[off + c];
+                    j.rotate(&mut r, joints[c]);
+                }
             }
             f.rotation[i] = r;
             f.origin[i] = o;
@@ -254,22 +307,42 @@ impl Kinematics {
         f.velocity[body] + f.omega[body].cross(&(f.rotation[body] * point))
     }
 
-    /// Adds to `tau` the generalized force of a wrench on `body`: `force` (world) applied at the
-    /// body's frame origin plus `moment` (world) — i.e. τ += J_oᵀ f + W_worldᵀ n, so that
-    /// τ·v equals the wrench's power.
-    pub fn add_wrench(
+    /// The motion column of coordinate `c` seen at the world point `point` (a point moved by
+    /// `c`, after [`Kinematics::update`]): `(ω_c, u_c)`, the angular velocity and the point's
+    /// world velocity per unit q̇_c. A revolute joint gives `(a, a × (x − x_c))` with `x_c` on
+    /// its axis, a prismatic one `(0, a)`. The point's velocity is `Σ_c u_c q̇_c` plus the
+    /// base's part, and a force F at the point with a moment n does `τ_c = u_c · F + ω_c · n`.
+    pub fn joint_column(
+        &self,
+        f: &Frames,
+        c: usize,
+        point: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let a = f.axis[c];
+        if self.prismatic[c] {
+            (Vector3::zeros(), a)
+        } else {
+            (a, a.cross(&(point - f.joint_origin[c])))
+        }
+    }
+
+    /// Adds to `tau` the generalized force of a wrench on `body`: `force` (world) applied at
+    /// the world point `point` (moving with the body) plus `moment` (world), i.e.
+    /// τ += J_xᵀ F + W_worldᵀ n, so that τ·v equals the wrench's power. Right for revolute and
+    /// prismatic joints alike (see [`Kinematics::joint_column`]); allocation-free.
+    pub fn add_point_wrench(
         &self,
         f: &Frames,
         body: usize,
+        point: &Vector3<f64>,
         force: &Vector3<f64>,
         moment: &Vector3<f64>,
         tau: &mut [f64],
     ) {
-        let o = f.origin[body];
         let off = if self.floating {
             // ω_B rows: torque about p_B in the body frame; ṗ_B rows: the force (world).
             let m_base =
-                f.base_rotation.transpose() * ((o - f.base_position).cross(force) + moment);
+                f.base_rotation.transpose() * ((point - f.base_position).cross(force) + moment);
             for k in 0..3 {
                 tau[k] += m_base[k];
                 tau[3 + k] += force[k];
@@ -279,9 +352,24 @@ impl Kinematics {
             0
         };
         for &c in &self.bodies[body].chain {
-            let pivot = f.origin[self.coord_body[c]];
-            tau[off + c] += f.axis[c].dot(&((o - pivot).cross(force) + moment));
+            let (w, u) = self.joint_column(f, c, point);
+            tau[off + c] += u.dot(force) + w.dot(moment);
         }
+    }
+
+    /// Adds to `tau` the generalized force of a wrench on `body`: `force` (world) applied at the
+    /// body's frame origin plus `moment` (world); [`Kinematics::add_point_wrench`] at that
+    /// origin.
+    pub fn add_wrench(
+        &self,
+        f: &Frames,
+        body: usize,
+        force: &Vector3<f64>,
+        moment: &Vector3<f64>,
+        tau: &mut [f64],
+    ) {
+        let o = f.origin[body];
+        self.add_point_wrench(f, body, &o, force, moment, tau);
     }
 }
 
@@ -331,7 +419,7 @@ mod tests {
             Vector3::new(0.6, 0.0, 0.8),
         ];
         for (n, a) in axes.iter().enumerate() {
-            let j = KJoint::new(*a, 0);
+            let j = KJoint::new(*a, 0, false);
             assert_eq!(j.elementary.is_some(), n < 6);
             for angle in [-2.7, -0.3, 0.0, 0.8, 3.0] {
                 let mut r = r0;

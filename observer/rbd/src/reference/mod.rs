@@ -13,12 +13,13 @@
 //! every quantity lives in one frame, rigidly attached bodies share spatial velocity and
 //! acceleration vectors and no spatial transforms are needed.
 //!
-//! - A body with k joints is a chain of k elementary revolute joints (massless intermediate
-//!   links); the body's inertia sits after the last one. A body without joints is welded to its
-//!   parent.
+//! - A body with k joints is a chain of k elementary joints (massless intermediate links)
+//!   after its fixed origin offset and rotation; the body's inertia sits after the last one. A
+//!   body without joints is welded to its parent (kept as a body here: the generator merges it,
+//!   this reference does not, so the two are independent on that point too).
 //! - Each velocity coordinate k has a motion-subspace column S_k = [s_ω; s_v] (a twist about the
-//!   frame origin). For a revolute joint with world axis ω̂ through the body origin o:
-//!   S = [ω̂; o × ω̂]. For the floating base (v = [ω_B body, ṗ_B world, θ̇], observer/doc/DESIGN.md §2): the
+//!   frame origin). For a revolute joint with world axis ω̂ through the point x where the joint
+//!   acts: S = [ω̂; x × ω̂]; for a prismatic joint along â: S = [0; â]. For the floating base (v = [ω_B body, ṗ_B world, θ̇], observer/doc/DESIGN.md §2): the
 //!   angular columns are [R_B e_i; 0] and the linear columns [0; e_i].
 //! - Ṡ_k = V_k × S_k (V_k the spatial velocity of the link carrying joint k) for body-attached
 //!   columns; the base's linear columns are fixed in the world, so their Ṡ is 0.
@@ -80,8 +81,10 @@ impl State {
 /// One elementary joint, flattened from the model.
 #[derive(Clone, Debug)]
 struct JointInfo {
-    /// Index of the angle in θ.
+    /// Index of the angle (or slide) in θ.
     coordinate: usize,
+    /// A translation along the axis rather than a rotation about it.
+    prismatic: bool,
     /// Index in v.
     vidx: usize,
 }
@@ -230,6 +233,7 @@ impl Reference {
                 .iter()
                 .map(|j| JointInfo {
                     coordinate: j.coordinate,
+                    prismatic: j.kind == model::JointKind::Prismatic,
                     vidx: model.velocity_index(j.coordinate),
                 })
                 .collect();
@@ -333,22 +337,30 @@ impl Reference {
         for (b, body) in self.bodies.iter().enumerate() {
             let f = &d.frames;
             let (rot, pos, vel) = (f.rotation[b], f.origin[b], f.velocity[b]);
-            // Angular velocity before each of the body's joints, starting from the parent's.
-            let mut omega = match body.parent {
-                Some(p) => f.omega[p],
-                None => f.omega[b],
-            };
+            // Spatial velocity (ω, velocity of the point at the frame origin) before each of
+            // the body's joints, starting from the parent's.
+            let q = body.parent.unwrap_or(b);
+            let mut vw = f.omega[q];
+            let mut vv = f.velocity[q] - vw.cross(&f.origin[q]);
             for j in &body.joints {
                 let axis_w = f.axis[j.coordinate];
                 let k = j.vidx;
-                d.s_w[k] = axis_w;
-                d.s_v[k] = pos.cross(&axis_w);
+                if j.prismatic {
+                    // A slide along the world axis: S = [0; â].
+                    d.s_w[k] = z3;
+                    d.s_v[k] = axis_w;
+                } else {
+                    // A line through the joint frame's origin x_j: S = [â; x_j × â].
+                    d.s_w[k] = axis_w;
+                    d.s_v[k] = f.joint_origin[j.coordinate].cross(&axis_w);
+                }
                 if let Some(v) = v {
-                    // V of this link, before its own rotation (ω̂ × ω̂ = 0, so either side works).
-                    let lin = vel - omega.cross(&pos);
-                    d.sd_w[k] = omega.cross(&axis_w);
-                    d.sd_v[k] = lin.cross(&axis_w) + omega.cross(&d.s_v[k]);
-                    omega += axis_w * v[k];
+                    // Ṡ = V × S with V the link's velocity before the joint (S × S = 0, so
+                    // either side works).
+                    d.sd_w[k] = vw.cross(&d.s_w[k]);
+                    d.sd_v[k] = vw.cross(&d.s_v[k]) + vv.cross(&d.s_w[k]);
+                    vw += d.s_w[k] * v[k];
+                    vv += d.s_v[k] * v[k];
                 }
             }
             d.rot[b] = rot;
