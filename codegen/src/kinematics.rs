@@ -10,9 +10,14 @@
 //! column is a motion vector attached to a body, so its time derivative is `Ṡ = V × S` with V
 //! the velocity of the body carrying it (before the column's own joint; `S × S = 0`, so either).
 //!
-//! Per joint, sin θ and cos θ are formed once (as one `sin_cos` in the emitted code), the
-//! elementary rotation folds its numeric axis, and a body's constant offset enters as a
-//! numeric vector: zero offsets and axis components vanish in the [`crate::expr::Arena`].
+//! Joints. Body frame = parent frame · Trans(origin) · Rot(rotation) · J₁(q₁) · J₂(q₂) … A
+//! revolute joint rotates by q about its axis: its column is the line `(a, o × a)` through the
+//! current origin o, and sin q, cos q are formed once (one `sin_cos` in the emitted code). A
+//! prismatic joint translates by q along its axis: its column is `(0, a)` and it moves the
+//! origin by q a for the joints and bodies after it. `Ṡ = V × S` holds for both. The constant
+//! offset, the fixed rotation and the axes enter as numbers, so zero offsets and axis
+//! components vanish in the [`crate::expr::Arena`], and an identity rotation is skipped
+//! outright: a model without rotations traces to the same DAG as before they existed.
 
 use crate::expr::{Arena, Id};
 use crate::model::{self as model, JointKind, Model};
@@ -97,8 +102,8 @@ pub struct Kinematics {
     pub children: Vec<Vec<usize>>,
     /// The primed velocity v' (see [`Symbols::vel_primed`]).
     pub vp: Vec<Id>,
-    /// Angular velocity of each body in its own frame (elementary rotations only, so cheaper
-    /// than rotating the root-frame ω back).
+    /// Angular velocity of each body in its own frame (through the elementary rotations and
+    /// the numeric fixed rotations, so cheaper than rotating the root-frame ω back).
     pub omega_local: Vec<V3>,
 }
 
