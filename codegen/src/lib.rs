@@ -208,8 +208,9 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
     let model = &merged;
     if model.bodies.len() > MAX_BODIES {
         return Err(Error::Emit(format!(
-            "model '{}': {} bodies exceed the generator's limit of {MAX_BODIES} bodies \
-             (straight-line code for M and C grows as N²; see codegen::MAX_BODIES)",
+            "model '{}': {} bodies (welded ones merged) exceed the generator's limit of \
+             {MAX_BODIES} bodies (straight-line code for M and C grows as N²; see \
+             codegen::MAX_BODIES)",
             model.name,
             model.bodies.len()
         )));

@@ -110,8 +110,11 @@ pub fn merge_welded(model: &Model) -> Merged {
         }
     }
     let mut spread = vec![0.0; bodies.len()];
-    for (k, kept) in bodies.iter_mut().enumerate() {
-        let members: Vec<usize> = (0..n).filter(|&i| index[keeper[i]] == k).collect();
+    let mut groups: Vec<Vec<usize>> = vec![Vec::new(); bodies.len()];
+    for i in 0..n {
+        groups[index[keeper[i]]].push(i);
+    }
+    for ((kept, members), kappa) in bodies.iter_mut().zip(&groups).zip(spread.iter_mut()) {
         if members.len() == 1 {
             continue;
         }
@@ -146,7 +149,7 @@ pub fn merge_welded(model: &Model) -> Merged {
         for (mk, ck, ik) in &parts {
             let d = [ck[0] - c[0], ck[1] - c[1], ck[2] - c[2]];
             let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            spread[k] += mk * dd;
+            *kappa += mk * dd;
             for r in 0..3 {
                 for col in 0..3 {
                     let delta = if r == col { dd } else { 0.0 };
