@@ -50,11 +50,14 @@ fn rel_vec(a: &DVector<f64>, b: &[f64], scale: f64) -> f64 {
 
 fn compare(path: &Path) {
     let m = model::load(path).expect("test model is valid");
-    let (t, _) = codegen::recursive::trace(&m);
-    let r = Reference::new(&m);
+    compare_model(&m, &path.display().to_string());
+}
+
+fn compare_model(m: &model::Model, name: &str) {
+    let (t, _) = codegen::recursive::trace(m);
+    let r = Reference::new(m);
     let mut d = Data::new(&r);
     let mut rng = check::Rng::new(0xB11);
-    let name = path.display();
     for _ in 0..16 {
         let rot = check::random_rotation(&mut rng);
         let pos = [0.3, -0.2, 0.5];
@@ -105,4 +108,111 @@ fn traced_equations_match_the_reference_on_every_test_model() {
     for p in &all {
         compare(p);
     }
+}
+
+fn u(rng: &mut check::Rng, k: f64) -> f64 {
+    rng.uniform(-k, k)
+}
+
+fn v3(rng: &mut check::Rng, k: f64, z: f64) -> String {
+    format!("[{}, {}, {}]", u(rng, k), u(rng, k), z + u(rng, k))
+}
+
+/// A random tree as model JSON: floating or fixed base, random parents, rpy or quaternion
+/// origins, revolute and prismatic joints on random unit axes (one to three per body), and
+/// welded bodies (no joints, or a `fixed` joint), welded chains included.
+fn random_model(seed: u64) -> String {
+    let mut rng = check::Rng::new(seed);
+    let nb = 2 + (rng.next_u64() % 6) as usize;
+    let floating = rng.next_u64() % 2 == 0;
+    let mut coords: Vec<String> = Vec::new();
+    let mut bodies = vec![
+        r#"{"name": "b0", "mass": 0.5, "com": [0.01, 0, 0.02], "inertia": [0.003, 0.004, 0.005]}"#
+            .to_string(),
+    ];
+    for b in 1..nb {
+        let parent = rng.next_u64() % b as u64;
+        let xyz = v3(&mut rng, 0.2, 0.0);
+        let origin = match rng.next_u64() % 3 {
+            0 => xyz,
+            1 => format!(r#"{{"xyz": {xyz}, "rpy": {}}}"#, v3(&mut rng, 3.0, 0.0)),
+            _ => {
+                let w = 0.5 + u(&mut rng, 0.5);
+                let v = v3(&mut rng, 1.0, 0.0);
+                format!(
+                    r#"{{"xyz": {xyz}, "quaternion": [{w}, {}]}}"#,
+                    &v[1..v.len() - 1]
+                )
+            }
+        };
+        let joints = match rng.next_u64() % 5 {
+            0 => String::new(),
+            1 => r#", "joints": [{"name": "weld", "type": "fixed"}]"#.to_string(),
+            _ => {
+                let n = 1 + (rng.next_u64() % 3) as usize;
+                let mut list = Vec::new();
+                for _ in 0..n {
+                    let c = format!("q{}", coords.len());
+                    coords.push(format!("\"{c}\""));
+                    let kind = if rng.next_u64() % 3 == 0 {
+                        "prismatic"
+                    } else {
+                        "revolute"
+                    };
+                    let axis = v3(&mut rng, 1.0, 0.2);
+                    list.push(format!(
+                        r#"{{"name": "{c}", "type": "{kind}", "axis": {axis}}}"#
+                    ));
+                }
+                format!(r#", "joints": [{}]"#, list.join(", "))
+            }
+        };
+        let mass = 0.1 + u(&mut rng, 0.05);
+        let com = v3(&mut rng, 0.1, 0.0);
+        let d: Vec<f64> = (0..3).map(|_| 0.002 + u(&mut rng, 0.0005)).collect();
+        let o: Vec<f64> = (0..3).map(|_| u(&mut rng, 0.0002)).collect();
+        let inertia = format!(
+            r#"{{"xx": {}, "yy": {}, "zz": {}, "xy": {}, "xz": {}, "yz": {}}}"#,
+            d[0], d[1], d[2], o[0], o[1], o[2]
+        );
+        bodies.push(format!(
+            r#"{{"name": "b{b}", "parent": "b{parent}", "origin": {origin}{joints}, "mass": {mass}, "com": {com}, "inertia": {inertia}}}"#
+        ));
+    }
+    format!(
+        r#"{{"name": "random{seed}", "gravity": 9.81, "base": "{}", "coordinates": [{}], "bodies": [{}]}}"#,
+        if floating { "floating" } else { "fixed" },
+        coords.join(", "),
+        bodies.join(",\n")
+    )
+}
+
+#[test]
+fn traced_equations_match_the_reference_on_random_trees() {
+    let (mut prismatic, mut rotated, mut welded) = (0, 0, 0);
+    for seed in 0..32 {
+        let text = random_model(seed);
+        let m = model::parse(&text, "<random>").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        prismatic += usize::from(m.has_prismatic_joints());
+        rotated += usize::from(m.has_rotated_origins());
+        welded += m
+            .bodies
+            .iter()
+            .skip(1)
+            .filter(|b| b.joints.is_empty())
+            .count();
+        compare_model(&m, &format!("random tree {seed}:\n{text}\n"));
+        // The generator's build-time checks (identities, §4 cross-check) pass too (on every
+        // fourth tree: the optimizer is most of this test's time).
+        if m.nj() > 0 && seed % 4 == 0 {
+            codegen::generate(&m).unwrap_or_else(|e| panic!("random tree {seed}: {e}\n{text}"));
+        }
+    }
+    eprintln!(
+        "random trees: {prismatic} with prismatic joints, {rotated} with rotated origins, {welded} welded bodies"
+    );
+    assert!(
+        prismatic >= 4 && rotated >= 4 && welded >= 4,
+        "coverage: {prismatic} {rotated} {welded}"
+    );
 }
