@@ -124,7 +124,7 @@ fn v3(rng: &mut check::Rng, k: f64, z: f64) -> String {
 fn random_model(seed: u64) -> String {
     let mut rng = check::Rng::new(seed);
     let nb = 2 + (rng.next_u64() % 6) as usize;
-    let floating = rng.next_u64() % 2 == 0;
+    let floating = rng.next_u64().is_multiple_of(2);
     let mut coords: Vec<String> = Vec::new();
     let mut bodies = vec![
         r#"{"name": "b0", "mass": 0.5, "com": [0.01, 0, 0.02], "inertia": [0.003, 0.004, 0.005]}"#
@@ -154,7 +154,7 @@ fn random_model(seed: u64) -> String {
                 for _ in 0..n {
                     let c = format!("q{}", coords.len());
                     coords.push(format!("\"{c}\""));
-                    let kind = if rng.next_u64() % 3 == 0 {
+                    let kind = if rng.next_u64().is_multiple_of(3) {
                         "prismatic"
                     } else {
                         "revolute"
@@ -204,7 +204,7 @@ fn traced_equations_match_the_reference_on_random_trees() {
         compare_model(&m, &format!("random tree {seed}:\n{text}\n"));
         // The generator's build-time checks (identities, §4 cross-check) pass too (on every
         // fourth tree: the optimizer is most of this test's time).
-        if m.nj() > 0 && seed % 4 == 0 {
+        if m.nj() > 0 && seed.is_multiple_of(4) {
             codegen::generate(&m).unwrap_or_else(|e| panic!("random tree {seed}: {e}\n{text}"));
         }
     }
