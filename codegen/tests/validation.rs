@@ -52,8 +52,9 @@ fn the_base_model_is_valid() {
 #[test]
 fn malformed_json_names_line_and_column() {
     let e = parse("{\n  \"name\": \"m\",\n  oops\n}", FILE).expect_err("malformed");
-    assert_eq!(e.location, "line 3, column 3");
+    assert_eq!((e.line, e.column), (Some(3), Some(3)));
     assert!(e.message.contains("malformed JSON"));
+    assert!(e.to_string().starts_with("test.json:3:3: malformed JSON"), "{e}");
 }
 
 #[test]
@@ -182,7 +183,7 @@ fn axis_not_finite() {
         &reject(&v),
         "body 'l1' joint 'a'",
         "axis",
-        "must be numbers",
+        "entry 1: must be a number",
     );
 }
 
@@ -283,10 +284,12 @@ fn root_rules() {
 #[test]
 fn extra_sections_are_ignored_by_the_generator() {
     let mut v = base();
-    v["gait"] = json!({"anything": [1, 2, 3]});
-    v["aero"] = json!({});
-    v["rig"] = json!({});
-    v["sensors"] = json!({});
+    v["gait"] = json!({"angles": {"a": {"amplitude": 1}, "b": {"same_as": "a"}}});
+    v["aero"] = json!({"rho": 1.2, "strips": 2,
+        "surfaces": [{"body": "l1", "y_start": 0, "y_end": 0.1, "x_le": 0, "chord": 0.1}]});
+    v["rig"] = json!({"sample_rate_hz": 100, "seconds": 1,
+        "grid": {"freq_hz": [1], "wind_mps": [0], "pitch_deg": [0]}});
+    v["sensors"] = json!({"seed": 3});
     let with = parse(&v.to_string(), FILE).expect("valid");
     let without = parse(&base().to_string(), FILE).expect("valid");
     assert_eq!(with.dynamics_fingerprint(), without.dynamics_fingerprint());

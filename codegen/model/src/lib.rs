@@ -2,18 +2,28 @@
 //!
 //! The output, [`Model`], is the constant description every later stage and
 //! the numeric reference work from. Nothing here panics on any input: every
-//! problem becomes a [`ModelError`] naming the file, the body or joint, and
-//! the field.
+//! problem becomes a [`ModelError`] naming the file (with the line and column for
+//! malformed JSON and wrongly typed values), the body or joint, and the field.
+//!
+//! Two passes: serde reads the text into the file's types (the `file` module, and one type per extra
+//! section), every object `deny_unknown_fields` and no key twice; then a validation pass checks
+//! the values and the tree and builds the [`Model`]. The extra sections (`gait`, `aero`, `rig`,
+//! `sensors`) are validated as strictly as the bodies, and reach the simulator typed.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 // `!(x > tol)` is deliberate: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod error;
+mod file;
+pub mod gait;
 pub mod plates;
+pub mod rig;
+pub mod sensors;
+mod validate;
 
-use serde_json::{Map, Value};
-use std::fmt;
+pub use error::ModelError;
 use std::path::Path;
 
 /// Whether the root body is free (6 extra velocity coordinates) or welded.
@@ -100,8 +110,16 @@ pub struct Model {
     pub bodies: Vec<Body>,
     /// Warnings raised while validating (for example a normalized axis).
     pub warnings: Vec<String>,
-    /// Extra sections (`gait`, `aero`, `rig`, …) kept verbatim for other tools.
-    pub extra: Map<String, Value>,
+    /// The top-level free-text `description`, if any.
+    pub description: Option<String>,
+    /// The `gait` section, validated against the coordinates.
+    pub gait: Option<gait::GaitSection>,
+    /// The `aero` section (plate geometry), validated against the bodies.
+    pub aero: Option<plates::Plates>,
+    /// The `rig` section.
+    pub rig: Option<rig::Rig>,
+    /// The `sensors` section.
+    pub sensors: Option<sensors::Sensors>,
 }
 
 impl Model {
@@ -212,63 +230,40 @@ pub fn quaternion_matrix(q: [f64; 4]) -> [[f64; 3]; 3] {
     ]
 }
 
-/// A rejected model file.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ModelError {
-    /// File the model came from (or `<memory>`).
-    pub file: String,
-    /// Where in the model: `body 'arm_L'`, `body 'arm_L' joint 'm_L'`, `coordinates`, … or empty.
-    pub location: String,
-    /// The offending field, or empty.
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for ModelError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if !self.location.is_empty() {
-            write!(f, ": {}", self.location)?;
-        }
-        if !self.field.is_empty() {
-            write!(f, ": field '{}'", self.field)?;
-        }
-        write!(f, ": {}", self.message)
-    }
-}
-
-impl std::error::Error for ModelError {}
-
 /// Reads and validates a model file.
 pub fn load(path: &Path) -> Result<Model, ModelError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ModelError {
-        file: file.clone(),
-        location: String::new(),
-        field: String::new(),
-        message: format!("cannot read file: {e}"),
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ModelError::at(&file, "", "", format!("cannot read file: {e}")))?;
     parse(&text, &file)
 }
 
 /// Parses and validates model JSON. `file` is used in error messages only.
 pub fn parse(text: &str, file: &str) -> Result<Model, ModelError> {
-    let value: Value = serde_json::from_str(text).map_err(|e| ModelError {
-        file: file.to_string(),
-        location: format!("line {}, column {}", e.line(), e.column()),
-        field: String::new(),
-        message: format!("malformed JSON: {e}"),
-    })?;
-    Parser {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let raw: file::ModelFile =
+        serde_path_to_error::deserialize(&mut de).map_err(|e| error::from_serde(file, text, e))?;
+    // Nothing but whitespace may follow the object.
+    de.end().map_err(|e| error::from_json(file, e))?;
+    validate::Validator {
         file,
         warnings: Vec::new(),
     }
-    .model(&value)
+    .model(raw)
 }
 
-/// Extra top-level sections that other tools read; the generator ignores them.
-pub const EXTRA_SECTIONS: &[&str] = &["description", "gait", "aero", "rig", "sensors"];
+/// The error of a command that needs a section the model does not have.
+pub fn missing_section(model: &Model, section: &str) -> ModelError {
+    ModelError::at(
+        "",
+        &format!("model '{}'", model.name),
+        section,
+        format!("missing: this needs the model's '{section}' section"),
+    )
+}
+
+/// The extra sections a model file may hold besides the tree; the generator ignores them.
+pub const SECTIONS: &[&str] = &["gait", "aero", "rig", "sensors"];
 
 const RUST_KEYWORDS: &[&str] = &[
     "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
@@ -289,651 +284,6 @@ pub fn is_safe_identifier(name: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
         && name != "_"
         && !RUST_KEYWORDS.contains(&name)
-}
-
-struct Parser<'a> {
-    file: &'a str,
-    warnings: Vec<String>,
-}
-
-impl Parser<'_> {
-    fn err(&self, location: &str, field: &str, message: impl Into<String>) -> ModelError {
-        ModelError {
-            file: self.file.to_string(),
-            location: location.to_string(),
-            field: field.to_string(),
-            message: message.into(),
-        }
-    }
-
-    fn model(mut self, value: &Value) -> Result<Model, ModelError> {
-        let obj = value
-            .as_object()
-            .ok_or_else(|| self.err("", "", "the model must be a JSON object"))?;
-        let known = ["name", "gravity", "base", "coordinates", "bodies"];
-        let mut extra = Map::new();
-        for (key, v) in obj {
-            if EXTRA_SECTIONS.contains(&key.as_str()) {
-                extra.insert(key.clone(), v.clone());
-            } else if !known.contains(&key.as_str()) {
-                return Err(self.err(
-                    "",
-                    key,
-                    format!(
-                        "unknown field; expected one of {known:?} or an extra section {EXTRA_SECTIONS:?}"
-                    ),
-                ));
-            }
-        }
-        let name = self.identifier(obj, "", "name")?;
-        let gravity = self.number(obj, "", "gravity")?;
-        if gravity < 0.0 {
-            return Err(self.err("", "gravity", "must be non-negative (it acts along -e3)"));
-        }
-        let base = match self.string(obj, "", "base")? {
-            "floating" => Base::Floating,
-            "fixed" => Base::Fixed,
-            other => {
-                return Err(self.err(
-                    "",
-                    "base",
-                    format!("must be \"floating\" or \"fixed\", got {other:?}"),
-                ));
-            }
-        };
-        let coords_v = obj
-            .get("coordinates")
-            .ok_or_else(|| self.err("", "coordinates", "missing"))?
-            .as_array()
-            .ok_or_else(|| self.err("", "coordinates", "must be an array of names"))?;
-        let mut coordinates = Vec::new();
-        for c in coords_v {
-            let c = c
-                .as_str()
-                .ok_or_else(|| self.err("coordinates", "coordinates", "entries must be strings"))?;
-            self.check_identifier("coordinates", "coordinates", c)?;
-            if coordinates.iter().any(|x: &String| x == c) {
-                return Err(self.err(
-                    "coordinates",
-                    "coordinates",
-                    format!("duplicate coordinate '{c}'"),
-                ));
-            }
-            coordinates.push(c.to_string());
-        }
-        let bodies_v = obj
-            .get("bodies")
-            .ok_or_else(|| self.err("", "bodies", "missing"))?
-            .as_array()
-            .ok_or_else(|| self.err("", "bodies", "must be an array"))?;
-        if bodies_v.is_empty() {
-            return Err(self.err("", "bodies", "must hold at least the root body"));
-        }
-        let raw: Vec<RawBody> = bodies_v
-            .iter()
-            .enumerate()
-            .map(|(i, b)| self.body(i, b, &coordinates))
-            .collect::<Result<_, _>>()?;
-        let bodies = self.order(raw)?;
-        // Every coordinate is driven by exactly one joint.
-        let mut used = vec![None::<String>; coordinates.len()];
-        for b in &bodies {
-            for j in &b.joints {
-                if let Some(other) = &used[j.coordinate] {
-                    return Err(self.err(
-                        &format!("body '{}' joint '{}'", b.name, j.name),
-                        "name",
-                        format!("joint name already used by body '{other}'"),
-                    ));
-                }
-                used[j.coordinate] = Some(b.name.clone());
-            }
-        }
-        if let Some(i) = used.iter().position(Option::is_none) {
-            return Err(self.err(
-                "coordinates",
-                "coordinates",
-                format!(
-                    "coordinate '{}' is not the name of any joint",
-                    coordinates[i]
-                ),
-            ));
-        }
-        Ok(Model {
-            name,
-            gravity,
-            base,
-            coordinates,
-            bodies,
-            warnings: self.warnings,
-            extra,
-        })
-    }
-
-    fn body(&mut self, index: usize, v: &Value, coords: &[String]) -> Result<RawBody, ModelError> {
-        let anon = format!("body #{index}");
-        let obj = v
-            .as_object()
-            .ok_or_else(|| self.err(&anon, "", "must be a JSON object"))?;
-        let name = self.identifier(obj, &anon, "name")?;
-        let loc = format!("body '{name}'");
-        let root = index == 0;
-        let allowed = [
-            "name", "parent", "origin", "joints", "mass", "com", "inertia",
-        ];
-        for key in obj.keys() {
-            if !allowed.contains(&key.as_str()) {
-                return Err(self.err(
-                    &loc,
-                    key,
-                    format!("unknown field; expected one of {allowed:?}"),
-                ));
-            }
-        }
-        let parent = match obj.get("parent") {
-            None | Some(Value::Null) => None,
-            Some(Value::String(p)) => Some(p.clone()),
-            Some(_) => return Err(self.err(&loc, "parent", "must be a body name")),
-        };
-        if root && parent.is_some() {
-            return Err(self.err(
-                &loc,
-                "parent",
-                "the first body is the root and has no parent",
-            ));
-        }
-        if !root && parent.is_none() {
-            return Err(self.err(
-                &loc,
-                "parent",
-                "missing; only the first body (the root) may omit it",
-            ));
-        }
-        let (origin, rotation) = self.origin(obj, &loc)?;
-        // The root's frame is the base frame (p_B is its origin): an offset there would mean
-        // nothing to the generator and the reference, but would move the simulator's bodies.
-        if root && (origin != [0.0; 3] || rotation != IDENTITY) {
-            return Err(self.err(
-                &loc,
-                "origin",
-                "the root body's frame is the base frame; omit 'origin' or make it [0, 0, 0]",
-            ));
-        }
-        let mut joints = Vec::new();
-        if let Some(jv) = obj.get("joints") {
-            let arr = jv
-                .as_array()
-                .ok_or_else(|| self.err(&loc, "joints", "must be an array"))?;
-            if root && !arr.is_empty() {
-                return Err(self.err(&loc, "joints", "the root body cannot have joints"));
-            }
-            for (k, j) in arr.iter().enumerate() {
-                if let Some(joint) = self.joint(&loc, k, j, coords)? {
-                    joints.push(joint);
-                } else if arr.len() > 1 {
-                    return Err(self.err(
-                        &format!("{loc} joint #{k}"),
-                        "type",
-                        "a fixed joint must be its body's only joint",
-                    ));
-                }
-            }
-        }
-        let mass = self.number(obj, &loc, "mass")?;
-        if mass <= 0.0 {
-            return Err(self.err(&loc, "mass", format!("must be positive, got {mass}")));
-        }
-        let com = self.vec3(obj, &loc, "com")?;
-        let inertia = self.inertia(obj, &loc)?;
-        Ok(RawBody {
-            body: Body {
-                name,
-                parent: None,
-                origin,
-                rotation,
-                joints,
-                mass,
-                com,
-                inertia,
-            },
-            parent,
-        })
-    }
-
-    /// `origin`: `[x, y, z]`, or `{"xyz": [3], "rpy": [3]}` / `{"xyz": [3], "quaternion":
-    /// [w, x, y, z]}` for a fixed rotation too.
-    fn origin(
-        &mut self,
-        obj: &Map<String, Value>,
-        loc: &str,
-    ) -> Result<([f64; 3], [[f64; 3]; 3]), ModelError> {
-        match obj.get("origin") {
-            None => Ok(([0.0; 3], IDENTITY)),
-            Some(Value::Object(o)) => {
-                let allowed = ["xyz", "rpy", "quaternion"];
-                for key in o.keys() {
-                    if !allowed.contains(&key.as_str()) {
-                        return Err(self.err(
-                            loc,
-                            &format!("origin.{key}"),
-                            format!("unknown field; expected one of {allowed:?}"),
-                        ));
-                    }
-                }
-                let xyz = match o.get("xyz") {
-                    None => [0.0; 3],
-                    Some(_) => self.vec3(o, loc, "xyz").map_err(|e| prefix(e, "origin."))?,
-                };
-                let rotation = match (o.get("rpy"), o.get("quaternion")) {
-                    (Some(_), Some(_)) => {
-                        return Err(self.err(
-                            loc,
-                            "origin",
-                            "give either 'rpy' or 'quaternion', not both",
-                        ));
-                    }
-                    (Some(_), None) => {
-                        rpy_matrix(self.vec3(o, loc, "rpy").map_err(|e| prefix(e, "origin."))?)
-                    }
-                    (None, Some(_)) => {
-                        let q = self
-                            .numbers::<4>(o, loc, "quaternion")
-                            .map_err(|e| prefix(e, "origin."))?;
-                        let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-                        if !(n > 1e-12) {
-                            return Err(self.err(
-                                loc,
-                                "origin.quaternion",
-                                "must be a non-zero [w, x, y, z]",
-                            ));
-                        }
-                        if (n - 1.0).abs() > 1e-12 {
-                            self.warnings.push(format!(
-                                "{}: {loc}: field 'origin.quaternion': normalized from length {n}",
-                                self.file
-                            ));
-                        }
-                        quaternion_matrix(q.map(|x| x / n))
-                    }
-                    (None, None) => IDENTITY,
-                };
-                Ok((xyz, rotation))
-            }
-            Some(_) => Ok((self.vec3(obj, loc, "origin")?, IDENTITY)),
-        }
-    }
-
-    /// One joint; `None` for a fixed joint (no coordinate, no motion).
-    fn joint(
-        &mut self,
-        body: &str,
-        k: usize,
-        v: &Value,
-        coords: &[String],
-    ) -> Result<Option<Joint>, ModelError> {
-        let anon = format!("{body} joint #{k}");
-        let obj = v
-            .as_object()
-            .ok_or_else(|| self.err(&anon, "", "must be a JSON object"))?;
-        let name = self.identifier(obj, &anon, "name")?;
-        let loc = format!("{body} joint '{name}'");
-        let allowed = ["name", "type", "axis", "limits"];
-        for key in obj.keys() {
-            if !allowed.contains(&key.as_str()) {
-                return Err(self.err(
-                    &loc,
-                    key,
-                    format!("unknown field; expected one of {allowed:?}"),
-                ));
-            }
-        }
-        let kind = match obj.get("type") {
-            None => JointKind::Revolute,
-            Some(_) => match self.string(obj, &loc, "type")? {
-                "revolute" => JointKind::Revolute,
-                "prismatic" => JointKind::Prismatic,
-                "fixed" => {
-                    if coords.contains(&name) {
-                        return Err(self.err(
-                            &loc,
-                            "name",
-                            "a fixed joint has no coordinate; remove it from 'coordinates'",
-                        ));
-                    }
-                    if obj.contains_key("axis") || obj.contains_key("limits") {
-                        return Err(self.err(
-                            &loc,
-                            "type",
-                            "a fixed joint takes no 'axis' or 'limits'",
-                        ));
-                    }
-                    return Ok(None);
-                }
-                other => {
-                    return Err(self.err(
-                        &loc,
-                        "type",
-                        format!("must be \"revolute\", \"prismatic\" or \"fixed\", got {other:?}"),
-                    ));
-                }
-            },
-        };
-        let axis = self.vec3(obj, &loc, "axis")?;
-        let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
-        if !(norm > 1e-12) || !norm.is_finite() {
-            return Err(self.err(&loc, "axis", "must be a non-zero vector"));
-        }
-        if (norm - 1.0).abs() > 1e-12 {
-            self.warnings.push(format!(
-                "{}: {loc}: field 'axis': normalized from length {norm}",
-                self.file
-            ));
-        }
-        let limits = match obj.get("limits") {
-            None => None,
-            Some(Value::Object(l)) => Some(self.limits(l, &loc)?),
-            Some(_) => return Err(self.err(&loc, "limits", "must be an object")),
-        };
-        let coordinate = coords.iter().position(|c| *c == name).ok_or_else(|| {
-            self.err(
-                &loc,
-                "name",
-                "joint is missing from the model's 'coordinates' list",
-            )
-        })?;
-        Ok(Some(Joint {
-            name,
-            kind,
-            axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
-            coordinate,
-            limits,
-        }))
-    }
-
-    fn limits(&self, l: &Map<String, Value>, loc: &str) -> Result<Limits, ModelError> {
-        let allowed = ["lower", "upper", "velocity", "effort"];
-        let mut out = Limits::default();
-        for (key, v) in l {
-            let field = format!("limits.{key}");
-            if !allowed.contains(&key.as_str()) {
-                return Err(self.err(
-                    loc,
-                    &field,
-                    format!("unknown field; expected one of {allowed:?}"),
-                ));
-            }
-            let x = v
-                .as_f64()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| self.err(loc, &field, "must be a finite number"))?;
-            match key.as_str() {
-                "lower" => out.lower = Some(x),
-                "upper" => out.upper = Some(x),
-                "velocity" | "effort" if !(x > 0.0) => {
-                    return Err(self.err(loc, &field, format!("must be positive, got {x}")));
-                }
-                "velocity" => out.velocity = Some(x),
-                _ => out.effort = Some(x),
-            }
-        }
-        if let (Some(lo), Some(hi)) = (out.lower, out.upper)
-            && lo > hi
-        {
-            return Err(self.err(loc, "limits", format!("lower ({lo}) is above upper ({hi})")));
-        }
-        Ok(out)
-    }
-
-    fn inertia(&self, obj: &Map<String, Value>, loc: &str) -> Result<[[f64; 3]; 3], ModelError> {
-        let v = obj
-            .get("inertia")
-            .ok_or_else(|| self.err(loc, "inertia", "missing"))?;
-        let i = match v {
-            Value::Array(_) => {
-                let d = self.vec3(obj, loc, "inertia")?;
-                [[d[0], 0.0, 0.0], [0.0, d[1], 0.0], [0.0, 0.0, d[2]]]
-            }
-            Value::Object(m) => {
-                let keys = ["xx", "yy", "zz", "xy", "xz", "yz"];
-                for key in m.keys() {
-                    if !keys.contains(&key.as_str()) {
-                        return Err(self.err(
-                            loc,
-                            &format!("inertia.{key}"),
-                            format!("unknown component; expected one of {keys:?}"),
-                        ));
-                    }
-                }
-                let g = |k: &str| -> Result<f64, ModelError> {
-                    let field = format!("inertia.{k}");
-                    let x = m
-                        .get(k)
-                        .ok_or_else(|| self.err(loc, &field, "missing"))?
-                        .as_f64()
-                        .ok_or_else(|| self.err(loc, &field, "must be a number"))?;
-                    if !x.is_finite() {
-                        return Err(self.err(loc, &field, "must be finite"));
-                    }
-                    Ok(x)
-                };
-                let (xx, yy, zz) = (g("xx")?, g("yy")?, g("zz")?);
-                let (xy, xz, yz) = (g("xy")?, g("xz")?, g("yz")?);
-                [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]
-            }
-            _ => {
-                return Err(self.err(
-                    loc,
-                    "inertia",
-                    "must be [Ixx, Iyy, Izz] or {\"xx\",\"yy\",\"zz\",\"xy\",\"xz\",\"yz\"}",
-                ));
-            }
-        };
-        check_inertia(&i).map_err(|m| self.err(loc, "inertia", m))?;
-        Ok(i)
-    }
-
-    fn order(&self, raw: Vec<RawBody>) -> Result<Vec<Body>, ModelError> {
-        for (i, b) in raw.iter().enumerate() {
-            if raw[..i].iter().any(|o| o.body.name == b.body.name) {
-                return Err(self.err(
-                    &format!("body '{}'", b.body.name),
-                    "name",
-                    "duplicate body name",
-                ));
-            }
-            if let Some(p) = &b.parent
-                && !raw.iter().any(|o| &o.body.name == p)
-            {
-                return Err(self.err(
-                    &format!("body '{}'", b.body.name),
-                    "parent",
-                    format!("no body is named '{p}'"),
-                ));
-            }
-        }
-        // Topological order from the root; whatever is left over is on a cycle.
-        let mut out: Vec<Body> = Vec::with_capacity(raw.len());
-        let mut placed = vec![false; raw.len()];
-        placed[0] = true;
-        out.push(raw[0].body.clone());
-        loop {
-            let mut progress = false;
-            for (i, b) in raw.iter().enumerate() {
-                if placed[i] {
-                    continue;
-                }
-                if let Some(p) = out.iter().position(|o| Some(&o.name) == b.parent.as_ref()) {
-                    let mut body = b.body.clone();
-                    body.parent = Some(p);
-                    out.push(body);
-                    placed[i] = true;
-                    progress = true;
-                }
-            }
-            if !progress {
-                break;
-            }
-        }
-        if let Some(i) = placed.iter().position(|p| !p) {
-            return Err(self.err(
-                &format!("body '{}'", raw[i].body.name),
-                "parent",
-                "the parent chain forms a cycle and never reaches the root",
-            ));
-        }
-        Ok(out)
-    }
-
-    fn string<'v>(
-        &self,
-        obj: &'v Map<String, Value>,
-        loc: &str,
-        field: &str,
-    ) -> Result<&'v str, ModelError> {
-        obj.get(field)
-            .ok_or_else(|| self.err(loc, field, "missing"))?
-            .as_str()
-            .ok_or_else(|| self.err(loc, field, "must be a string"))
-    }
-
-    fn identifier(
-        &self,
-        obj: &Map<String, Value>,
-        loc: &str,
-        field: &str,
-    ) -> Result<String, ModelError> {
-        let s = self.string(obj, loc, field)?;
-        self.check_identifier(loc, field, s)?;
-        Ok(s.to_string())
-    }
-
-    fn check_identifier(&self, loc: &str, field: &str, s: &str) -> Result<(), ModelError> {
-        if is_safe_identifier(s) {
-            Ok(())
-        } else {
-            Err(self.err(
-                loc,
-                field,
-                format!(
-                    "{s:?} is not a safe identifier (ASCII letter or '_' first, then letters, digits, '_'; at most 64; no Rust keyword)"
-                ),
-            ))
-        }
-    }
-
-    fn number(&self, obj: &Map<String, Value>, loc: &str, field: &str) -> Result<f64, ModelError> {
-        let x = obj
-            .get(field)
-            .ok_or_else(|| self.err(loc, field, "missing"))?
-            .as_f64()
-            .ok_or_else(|| self.err(loc, field, "must be a number"))?;
-        if x.is_finite() {
-            Ok(x)
-        } else {
-            Err(self.err(loc, field, "must be finite"))
-        }
-    }
-
-    fn vec3(
-        &self,
-        obj: &Map<String, Value>,
-        loc: &str,
-        field: &str,
-    ) -> Result<[f64; 3], ModelError> {
-        self.numbers::<3>(obj, loc, field)
-    }
-
-    fn numbers<const N: usize>(
-        &self,
-        obj: &Map<String, Value>,
-        loc: &str,
-        field: &str,
-    ) -> Result<[f64; N], ModelError> {
-        let arr = obj
-            .get(field)
-            .ok_or_else(|| self.err(loc, field, "missing"))?
-            .as_array()
-            .ok_or_else(|| self.err(loc, field, format!("must be an array of {N} numbers")))?;
-        if arr.len() != N {
-            return Err(self.err(
-                loc,
-                field,
-                format!("must have {N} numbers, got {}", arr.len()),
-            ));
-        }
-        let mut out = [0.0; N];
-        for (o, x) in out.iter_mut().zip(arr) {
-            *o = x
-                .as_f64()
-                .ok_or_else(|| self.err(loc, field, "entries must be numbers"))?;
-            if !o.is_finite() {
-                return Err(self.err(loc, field, "entries must be finite"));
-            }
-        }
-        Ok(out)
-    }
-}
-
-/// Puts `origin.` in front of a nested field's name.
-fn prefix(mut e: ModelError, p: &str) -> ModelError {
-    e.field = format!("{p}{}", e.field);
-    e
-}
-
-struct RawBody {
-    body: Body,
-    parent: Option<String>,
-}
-
-/// Checks that a symmetric inertia is physical: finite, positive definite, and its principal
-/// moments obey the triangle inequality.
-fn check_inertia(i: &[[f64; 3]; 3]) -> Result<(), String> {
-    if i.iter().flatten().any(|x| !x.is_finite()) {
-        return Err("must be finite".into());
-    }
-    let (xx, yy, zz) = (i[0][0], i[1][1], i[2][2]);
-    let (xy, xz, yz) = (i[0][1], i[0][2], i[1][2]);
-    // Sylvester's criterion for positive definiteness.
-    let m2 = xx * yy - xy * xy;
-    let det = xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz) + xz * (xy * yz - yy * xz);
-    if !(xx > 0.0 && m2 > 0.0 && det > 0.0) {
-        return Err("must be positive definite (all principal moments > 0)".into());
-    }
-    let p = principal_moments(i);
-    let tol = 1e-9 * (p[0] + p[1] + p[2]);
-    for k in 0..3 {
-        let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
-        if a > b + c + tol {
-            return Err(format!(
-                "violates the triangle inequality: principal moment {a:e} > {b:e} + {c:e}"
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Eigenvalues of a symmetric 3×3 matrix (closed form).
-fn principal_moments(a: &[[f64; 3]; 3]) -> [f64; 3] {
-    let p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
-    if p1 == 0.0 {
-        return [a[0][0], a[1][1], a[2][2]];
-    }
-    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
-    let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
-    let p = (p2 / 6.0).sqrt();
-    let mut b = [[0.0; 3]; 3];
-    for r in 0..3 {
-        for c in 0..3 {
-            b[r][c] = (a[r][c] - if r == c { q } else { 0.0 }) / p;
-        }
-    }
-    let det_b = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
-        - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
-        + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
-    let phi = (det_b / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
-    let e1 = q + 2.0 * p * phi.cos();
-    let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
-    [e1, 3.0 * q - e1 - e3, e3]
 }
 
 #[cfg(test)]
@@ -994,7 +344,7 @@ mod tests {
 
     #[test]
     fn principal_moments_of_rotated_diagonal() {
-        let p = principal_moments(&[[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 5.0]]);
+        let p = validate::principal_moments(&[[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 5.0]]);
         let mut s = p;
         s.sort_by(f64::total_cmp);
         assert!(

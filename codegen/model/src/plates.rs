@@ -6,11 +6,13 @@
 //! `y_start..y_end` of the body frame, leading edge at `x = x_le`, chord running along −x. It is
 //! cut into `strips` equal spanwise strips whose force acts at the quarter chord.
 
-use crate::Model;
-use serde_json::{Map, Value};
+use crate::{Model, ModelError};
+use serde::Deserialize;
 
 /// Largest `strips` a model may set (each strip is evaluated at every simulation step).
 pub const MAX_STRIPS: usize = 10_000;
+/// Most surfaces a model may list (each is evaluated at every simulation step).
+pub const MAX_SURFACES: usize = 1_000;
 
 /// One plate, as in the model file.
 #[derive(Clone, Debug, PartialEq)]
@@ -35,8 +37,18 @@ impl Surface {
 }
 
 /// The `aero` section: air density, strip count and plates.
+///
+/// ```json
+/// "aero": {"description": "free text", "rho": 1.225, "strips": 10,
+///          "surfaces": [{"body": "wing_L", "y_start": 0, "y_end": 0.1, "x_le": 0.02, "chord": 0.12}]}
+/// ```
+///
+/// `rho` ≥ 0; `strips` a whole number in 1..=[`MAX_STRIPS`]; each surface names a body, has a
+/// positive `chord` and `y_end` ≠ `y_start` (a negative span runs along −y).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plates {
+    /// The free-text description, if any.
+    pub description: Option<String>,
     /// Air density (kg/m³).
     pub rho: f64,
     /// Strips per surface, 1..=[`MAX_STRIPS`].
@@ -45,74 +57,81 @@ pub struct Plates {
     pub surfaces: Vec<Surface>,
 }
 
-fn field<'a>(obj: &'a Map<String, Value>, key: &str, loc: &str) -> Result<&'a Value, String> {
-    obj.get(key)
-        .ok_or_else(|| format!("{loc}: field '{key}' is missing"))
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct AeroFile {
+    #[serde(default)]
+    description: Option<String>,
+    rho: f64,
+    strips: f64,
+    surfaces: Vec<SurfaceFile>,
 }
 
-fn number(obj: &Map<String, Value>, key: &str, loc: &str) -> Result<f64, String> {
-    let x = field(obj, key, loc)?
-        .as_f64()
-        .ok_or_else(|| format!("{loc}: field '{key}' must be a number"))?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(format!("{loc}: field '{key}' must be finite"))
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SurfaceFile {
+    body: String,
+    y_start: f64,
+    y_end: f64,
+    x_le: f64,
+    chord: f64,
+}
+
+/// Checks the `aero` section against the bodies (given by name, in model order).
+pub(crate) fn validate(a: AeroFile, bodies: &[&str], file: &str) -> Result<Plates, ModelError> {
+    let err = |field: &str, msg: String| ModelError::at(file, "aero", field, msg);
+    if !(a.rho >= 0.0 && a.rho.is_finite()) {
+        return Err(err("rho", format!("must be non-negative, got {}", a.rho)));
     }
+    let n = a.strips;
+    if !(n >= 1.0 && n.fract() == 0.0 && n <= MAX_STRIPS as f64) {
+        return Err(err(
+            "strips",
+            format!("must be a whole number in 1..={MAX_STRIPS}, got {n}"),
+        ));
+    }
+    if a.surfaces.len() > MAX_SURFACES {
+        return Err(err(
+            "surfaces",
+            format!("{} surfaces; at most {MAX_SURFACES}", a.surfaces.len()),
+        ));
+    }
+    let mut surfaces = Vec::with_capacity(a.surfaces.len());
+    for (i, s) in a.surfaces.into_iter().enumerate() {
+        let f = |k: &str| format!("surfaces[{i}].{k}");
+        let body = bodies
+            .iter()
+            .position(|b| *b == s.body)
+            .ok_or_else(|| err(&f("body"), format!("no body named '{}'", s.body)))?;
+        if !(s.chord > 0.0) {
+            return Err(err(&f("chord"), format!("must be positive, got {}", s.chord)));
+        }
+        if s.y_end == s.y_start {
+            return Err(err(&f("y_end"), "must differ from 'y_start'".into()));
+        }
+        surfaces.push(Surface {
+            body,
+            y_start: s.y_start,
+            y_end: s.y_end,
+            x_le: s.x_le,
+            chord: s.chord,
+        });
+    }
+    Ok(Plates {
+        description: a.description,
+        rho: a.rho,
+        strips: n as usize,
+        surfaces,
+    })
 }
 
 impl Plates {
-    /// Reads the model's `aero` section. Errors name the section, surface and field.
-    pub fn from_model(model: &Model) -> Result<Self, String> {
-        let sec = model
-            .extra
-            .get("aero")
-            .ok_or_else(|| format!("model '{}': no 'aero' section", model.name))?
-            .as_object()
-            .ok_or("aero: must be an object")?;
-        let rho = number(sec, "rho", "aero")?;
-        if rho < 0.0 {
-            return Err("aero: field 'rho' must be non-negative".into());
-        }
-        let n = number(sec, "strips", "aero")?;
-        if n < 1.0 || n.fract() != 0.0 || n > MAX_STRIPS as f64 {
-            return Err(format!(
-                "aero: field 'strips' must be a whole number in 1..={MAX_STRIPS}"
-            ));
-        }
-        let list = field(sec, "surfaces", "aero")?
-            .as_array()
-            .ok_or("aero: field 'surfaces' must be an array")?;
-        let mut surfaces = Vec::with_capacity(list.len());
-        for (i, s) in list.iter().enumerate() {
-            let loc = format!("aero.surfaces[{i}]");
-            let s = s.as_object().ok_or(format!("{loc}: must be an object"))?;
-            let name = field(s, "body", &loc)?
-                .as_str()
-                .ok_or(format!("{loc}: field 'body' must be a string"))?;
-            let body = model
-                .body_index(name)
-                .ok_or(format!("{loc}: field 'body': no body named '{name}'"))?;
-            let surf = Surface {
-                body,
-                y_start: number(s, "y_start", &loc)?,
-                y_end: number(s, "y_end", &loc)?,
-                x_le: number(s, "x_le", &loc)?,
-                chord: number(s, "chord", &loc)?,
-            };
-            if surf.chord <= 0.0 {
-                return Err(format!("{loc}: field 'chord' must be positive"));
-            }
-            if surf.y_end == surf.y_start {
-                return Err(format!("{loc}: field 'y_end' must differ from 'y_start'"));
-            }
-            surfaces.push(surf);
-        }
-        Ok(Plates {
-            rho,
-            strips: n as usize,
-            surfaces,
-        })
+    /// The model's `aero` section; an error names the model when it has none.
+    pub fn from_model(model: &Model) -> Result<Self, ModelError> {
+        model
+            .aero
+            .clone()
+            .ok_or_else(|| crate::missing_section(model, "aero"))
     }
 
     /// The strips of surface `s`: `(y, area)` of each strip's centre line (body y, m) and its
