@@ -270,7 +270,7 @@ const MAX_SIDE_PLATES: usize = 4;
 /// The sides for the Joints mode: every aero-carrying body with no aero-carrying descendant.
 fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
     // The plates come from the model description, not from the simulator's aerodynamics.
-    let aero = model::plates::Plates::from_model(model)?;
+    let aero = model::plates::Plates::from_model(model).map_err(|e| e.to_string())?;
     let has_aero = |b: usize| aero.surfaces.iter().any(|s| s.body == b);
     let is_ancestor = |a: usize, mut b: usize| {
         while let Some(p) = model.bodies[b].parent {

@@ -214,8 +214,9 @@ pub struct AeroData {
 }
 
 impl Aero {
-    /// Reads the model's `aero` section. Errors name the section, surface and field.
-    pub fn from_model(model: &Model) -> Result<Self, String> {
+    /// The aerodynamics of the model's `aero` section (validated when the model was parsed,
+    /// `model::plates`); an error names the model when it has none.
+    pub fn from_model(model: &Model) -> Result<Self, crate::Error> {
         let geometry = model::plates::Plates::from_model(model)?;
         let (rho, n) = (geometry.rho, geometry.strips);
         let mut strips = Vec::new();

@@ -28,74 +28,12 @@
 //! }
 //! ```
 
-use model::Model;
+use model::{Model, ModelError};
 use nalgebra::DVector;
-use serde_json::{Map, Value};
 use std::f64::consts::{PI, TAU};
-use std::fmt;
 
-/// A rejected `gait` section; names the field.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GaitError {
-    /// The offending field, as a path (`gait.angles.p_L.amplitude`).
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for GaitError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "field '{}': {}", self.field, self.message)
-    }
-}
-
-impl std::error::Error for GaitError {}
-
-fn err(field: impl Into<String>, message: impl Into<String>) -> GaitError {
-    GaitError {
-        field: field.into(),
-        message: message.into(),
-    }
-}
-
-/// Sine or cosine term.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Form {
-    /// offset + amplitude · sin(φ + phase)
-    Sin,
-    /// offset + amplitude · cos(φ + phase)
-    Cos,
-}
-
-/// One joint's trajectory: a single harmonic of the crank phase.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Term {
-    /// Constant part (rad).
-    pub offset: f64,
-    /// Amplitude (rad).
-    pub amplitude: f64,
-    /// Phase added to φ (rad).
-    pub phase: f64,
-    /// Sine or cosine.
-    pub form: Form,
-}
-
-impl Term {
-    /// The sine-form phase: cos(x) = sin(x + π/2).
-    fn sin_phase(&self) -> f64 {
-        match self.form {
-            Form::Sin => self.phase,
-            Form::Cos => self.phase + 0.5 * PI,
-        }
-    }
-
-    /// (θ, dθ/dφ, d²θ/dφ²) at crank phase `phi`.
-    pub fn eval_phase(&self, phi: f64) -> (f64, f64, f64) {
-        let (s, c) = (phi + self.sin_phase()).sin_cos();
-        let a = self.amplitude;
-        (self.offset + a * s, a * c, -a * s)
-    }
-}
+/// The schema's term types (`model::gait`): one harmonic of the crank phase per coordinate.
+pub use model::gait::{Form, Term};
 
 /// The gait of a model: one [`Term`] per coordinate, in model coordinate order.
 #[derive(Clone, Debug, PartialEq)]
@@ -106,74 +44,18 @@ pub struct Gait {
 }
 
 impl Gait {
-    /// Parses the model's `gait` section. Every coordinate must be covered (directly or by
-    /// `same_as`), names must be coordinates of the model, and `same_as` chains must end in a
-    /// term.
-    pub fn from_model(model: &Model) -> Result<Gait, GaitError> {
+    /// The gait of the model's `gait` section (validated when the model was parsed: every
+    /// coordinate covered, `same_as` resolved, the stroke coordinate moving). An error names
+    /// the model when it has no such section.
+    pub fn from_model(model: &Model) -> Result<Gait, ModelError> {
         let section = model
-            .extra
-            .get("gait")
-            .ok_or_else(|| err("gait", "the model has no gait section"))?;
-        Self::from_value(section, &model.coordinates)
-    }
-
-    /// Parses a `gait` section for these coordinates (model order).
-    pub fn from_value(section: &Value, coordinates: &[String]) -> Result<Gait, GaitError> {
-        let obj = object(section, "gait")?;
-        if let Some(k) = obj
-            .keys()
-            .find(|k| !["description", "angles", "stroke_coordinate"].contains(&k.as_str()))
-        {
-            return Err(err(
-                format!("gait.{k}"),
-                "unknown field (expected description, angles, stroke_coordinate)",
-            ));
-        }
-        let angles = object(
-            obj.get("angles")
-                .ok_or_else(|| err("gait.angles", "missing"))?,
-            "gait.angles",
-        )?;
-        if let Some(k) = angles.keys().find(|k| !coordinates.contains(k)) {
-            return Err(err(
-                format!("gait.angles.{k}"),
-                "not a coordinate of the model",
-            ));
-        }
-        let mut terms = Vec::with_capacity(coordinates.len());
-        for name in coordinates {
-            terms.push(resolve(angles, name, coordinates.len())?);
-        }
-        let stroke_name = match obj.get("stroke_coordinate") {
-            Some(v) => v
-                .as_str()
-                .ok_or_else(|| err("gait.stroke_coordinate", "must be a string"))?
-                .to_string(),
-            None if coordinates.iter().any(|c| c == "p_L") => "p_L".to_string(),
-            None => coordinates
-                .first()
-                .cloned()
-                .ok_or_else(|| err("gait", "the model has no coordinates"))?,
-        };
-        let stroke = coordinates
-            .iter()
-            .position(|c| *c == stroke_name)
-            .ok_or_else(|| {
-                err(
-                    "gait.stroke_coordinate",
-                    format!("'{stroke_name}' is not a coordinate"),
-                )
-            })?;
-        if terms[stroke].amplitude == 0.0 {
-            return Err(err(
-                format!("gait.angles.{stroke_name}.amplitude"),
-                "the stroke coordinate must move (non-zero amplitude) to define the downstroke",
-            ));
-        }
+            .gait
+            .as_ref()
+            .ok_or_else(|| model::missing_section(model, "gait"))?;
         Ok(Gait {
-            coordinates: coordinates.to_vec(),
-            terms,
-            stroke,
+            coordinates: model.coordinates.clone(),
+            terms: section.terms.clone(),
+            stroke: section.stroke_coordinate,
         })
     }
 
@@ -284,92 +166,14 @@ fn wrap(x: f64) -> f64 {
     if r >= TAU { 0.0 } else { r }
 }
 
-fn object<'a>(v: &'a Value, field: &str) -> Result<&'a Map<String, Value>, GaitError> {
-    v.as_object()
-        .ok_or_else(|| err(field, "must be a JSON object"))
-}
-
-/// The term of `name`, following `same_as` links (at most `limit` of them, so a cycle fails).
-fn resolve(angles: &Map<String, Value>, name: &str, limit: usize) -> Result<Term, GaitError> {
-    let mut current = name.to_string();
-    for _ in 0..=limit {
-        let path = format!("gait.angles.{current}");
-        let entry = match angles.get(&current) {
-            Some(e) => object(e, &path)?,
-            None if current == name => {
-                return Err(err(path, "missing: every coordinate needs a gait entry"));
-            }
-            None => return Err(err(path, "missing (named by same_as)")),
-        };
-        if let Some(other) = entry.get("same_as") {
-            if entry.len() > 1 {
-                return Err(err(
-                    format!("{path}.same_as"),
-                    "same_as cannot be combined with other fields",
-                ));
-            }
-            current = other
-                .as_str()
-                .ok_or_else(|| err(format!("{path}.same_as"), "must be a coordinate name"))?
-                .to_string();
-            continue;
-        }
-        return term(entry, &path);
-    }
-    Err(err(
-        format!("gait.angles.{name}.same_as"),
-        "same_as links form a cycle",
-    ))
-}
-
-fn term(entry: &Map<String, Value>, path: &str) -> Result<Term, GaitError> {
-    if let Some(k) = entry
-        .keys()
-        .find(|k| !["offset", "amplitude", "phase", "form"].contains(&k.as_str()))
-    {
-        return Err(err(
-            format!("{path}.{k}"),
-            "unknown field (expected offset, amplitude, phase, form or same_as)",
-        ));
-    }
-    let num = |key: &str, default: Option<f64>| -> Result<f64, GaitError> {
-        match entry.get(key) {
-            None => default.ok_or_else(|| err(format!("{path}.{key}"), "missing")),
-            Some(v) => match v.as_f64() {
-                Some(x) if x.is_finite() => Ok(x),
-                _ => Err(err(format!("{path}.{key}"), "must be a finite number")),
-            },
-        }
-    };
-    let form = match entry.get("form") {
-        None => Form::Sin,
-        Some(v) => match v.as_str() {
-            Some("sin") => Form::Sin,
-            Some("cos") => Form::Cos,
-            _ => return Err(err(format!("{path}.form"), "must be \"sin\" or \"cos\"")),
-        },
-    };
-    Ok(Term {
-        offset: num("offset", Some(0.0))?,
-        amplitude: num("amplitude", None)?,
-        phase: num("phase", Some(0.0))?,
-        form,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::json;
 
     fn aerobat() -> Model {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/aerobat.json");
         model::load(&path).expect("aerobat model")
-    }
-
-    fn coords(names: &[&str]) -> Vec<String> {
-        names.iter().map(|s| s.to_string()).collect()
     }
 
     /// observer/doc/DESIGN.md §6 at φ = 0, written out independently of the model file.
@@ -483,59 +287,26 @@ mod tests {
     }
 
     #[test]
-    fn rejects_bad_sections_naming_the_field() {
-        let c = coords(&["a", "b"]);
-        let cases = [
-            (json!({"angles": {"a": {"amplitude": 1}}}), "gait.angles.b"),
-            (
-                json!({"angles": {"a": {"amplitude": 1}, "b": {"same_as": "z"}}}),
-                "gait.angles.z",
-            ),
-            (
-                json!({"angles": {"a": {"same_as": "b"}, "b": {"same_as": "a"}}}),
-                "gait.angles.a.same_as",
-            ),
-            (
-                json!({"angles": {"a": {"amplitude": "x"}, "b": {"same_as": "a"}}}),
-                "gait.angles.a.amplitude",
-            ),
-            (
-                json!({"angles": {"a": {"offset": 1}, "b": {"same_as": "a"}}}),
-                "gait.angles.a.amplitude",
-            ),
-            (
-                json!({"angles": {"a": {"amplitude": 1, "form": "tan"}, "b": {"same_as": "a"}}}),
-                "gait.angles.a.form",
-            ),
-            (
-                json!({"angles": {"a": {"amplitude": 1, "ampl": 2}, "b": {"same_as": "a"}}}),
-                "gait.angles.a.ampl",
-            ),
-            (
-                json!({"angles": {"a": {"amplitude": 1}, "b": {"same_as": "a"}, "c": {"amplitude": 1}}}),
-                "gait.angles.c",
-            ),
-            (
-                json!({"angles": {"a": {"amplitude": 0}, "b": {"amplitude": 1}}}),
-                "gait.angles.a.amplitude",
-            ),
-            (
-                json!({"stroke_coordinate": "q", "angles": {"a": {"amplitude": 1}, "b": {"amplitude": 1}}}),
-                "gait.stroke_coordinate",
-            ),
-            (json!({"angle": {}}), "gait.angle"),
-            (json!([]), "gait"),
-        ];
-        for (v, field) in cases {
-            let e = Gait::from_value(&v, &c).expect_err("must be rejected");
-            assert_eq!(e.field, field, "{e}");
-        }
-        let g = Gait::from_value(
-            &json!({"stroke_coordinate": "b", "angles": {"a": {"amplitude": 0}, "b": {"amplitude": -1, "form": "cos"}}}),
-            &c,
-        )
-        .expect("valid");
+    fn cosine_term_with_negative_amplitude_starts_the_downstroke_at_pi() {
+        let text = r#"{"name": "m", "gravity": 9.81, "base": "fixed", "coordinates": ["a", "b"],
+          "bodies": [
+            {"name": "root", "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]},
+            {"name": "l1", "parent": "root", "joints": [{"name": "a", "axis": [1, 0, 0]}],
+             "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]},
+            {"name": "l2", "parent": "l1", "joints": [{"name": "b", "axis": [1, 0, 0]}],
+             "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]}],
+          "gait": {"stroke_coordinate": "b",
+                   "angles": {"a": {"amplitude": 0}, "b": {"amplitude": -1, "form": "cos"}}}}"#;
+        let g = Gait::from_model(&model::parse(text, "m.json").expect("valid")).expect("gait");
+        assert_eq!(g.stroke_coordinate(), 1);
         // -cos(φ) peaks at φ = π.
         assert!((g.downstroke_start() - PI).abs() < 1e-12);
+        let without = text.replace(r#""gait""#, r#""description""#);
+        assert!(model::parse(&without, "m.json").is_err(), "description is free text");
+        let mut v: serde_json::Value = serde_json::from_str(text).expect("json");
+        v.as_object_mut().expect("object").remove("gait");
+        let m = model::parse(&v.to_string(), "m.json").expect("no gait section is valid");
+        let e = Gait::from_model(&m).expect_err("no gait");
+        assert_eq!(e.field, "gait");
     }
 }

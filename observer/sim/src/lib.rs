@@ -63,16 +63,8 @@ pub enum RigKind {
     Free,
 }
 
-/// One condition of the grid.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Condition {
-    /// Flapping frequency (Hz).
-    pub freq_hz: f64,
-    /// Wind speed (m/s), air moving along −e1 of the world.
-    pub wind_mps: f64,
-    /// Pitch (degrees): R_B = R_y(pitch) on the rig.
-    pub pitch_deg: f64,
-}
+/// One condition of the grid (the `rig` schema's, `model::rig`).
+pub use model::rig::Condition;
 
 /// Joint controller gains (per joint, the same on every joint).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -239,15 +231,15 @@ pub enum Error {
     /// A log error.
     #[error(transparent)]
     Log(#[from] observer::log::LogError),
-    /// The model file.
+    /// The model file, or a section a command needs that the model does not have.
     #[error(transparent)]
     Model(#[from] model::ModelError),
-    /// The model's `gait` section.
+    /// A duration, rate or grid size out of bounds.
     #[error(transparent)]
-    Gait(#[from] gait::GaitError),
-    /// The model's `sensors` section.
+    Range(#[from] model::rig::RangeError),
+    /// A rejected `--grid` override.
     #[error(transparent)]
-    Sensors(#[from] sensors::SensorConfigError),
+    Grid(#[from] model::rig::GridError),
     /// JSON (the manifest).
     #[error(transparent)]
     Json(#[from] serde_json::Error),
@@ -372,7 +364,7 @@ where
             )));
         }
         let kin = Kinematics::new(model);
-        let aero = Aero::from_model(model).map_err(Error::Sim)?;
+        let aero = Aero::from_model(model)?;
         Ok(Simulator {
             frames: kin.frames(),
             aero_data: aero.data(),

@@ -10,7 +10,6 @@ use observer::log::{Log, TRUTH_COLUMNS, required_columns};
 use observer::progress::Progress;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 /// The embedded Aerobat model (the file the compiled dynamics were generated from).
@@ -21,142 +20,11 @@ pub fn aerobat_model() -> Result<Model, Error> {
     Ok(observer::aerobat_model()?)
 }
 
-/// The condition grid: every combination of the three lists.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Grid {
-    /// Flapping frequencies (Hz).
-    pub freq_hz: Vec<f64>,
-    /// Wind speeds (m/s).
-    pub wind_mps: Vec<f64>,
-    /// Pitch angles (degrees).
-    pub pitch_deg: Vec<f64>,
-}
-
-impl Grid {
-    /// All conditions, frequency-major then wind then pitch.
-    pub fn conditions(&self) -> Vec<Condition> {
-        let mut out = Vec::new();
-        for &freq_hz in &self.freq_hz {
-            for &wind_mps in &self.wind_mps {
-                for &pitch_deg in &self.pitch_deg {
-                    out.push(Condition {
-                        freq_hz,
-                        wind_mps,
-                        pitch_deg,
-                    });
-                }
-            }
-        }
-        out
-    }
-
-    /// Parses `f=2.5,3:wind=0.5,1:pitch=0,-10`; keys may be omitted (then taken from `base`),
-    /// and `freq`/`freq_hz`, `wind`/`wind_mps`, `pitch`/`pitch_deg` are accepted.
-    pub fn parse(spec: &str, base: &Grid) -> Result<Grid, String> {
-        let mut g = base.clone();
-        let mut seen: Vec<&str> = Vec::new();
-        for part in spec.split(':').filter(|p| !p.trim().is_empty()) {
-            let (key, vals) = part
-                .split_once('=')
-                .ok_or_else(|| format!("--grid: '{part}' is not KEY=v1,v2,…"))?;
-            let canonical = match key.trim() {
-                "f" | "freq" | "freq_hz" => "f",
-                "wind" | "wind_mps" => "wind",
-                "pitch" | "pitch_deg" => "pitch",
-                _ => "",
-            };
-            if !canonical.is_empty() && seen.contains(&canonical) {
-                return Err(format!(
-                    "--grid: '{canonical}' is given twice; list all its values once, e.g. f=3,4"
-                ));
-            }
-            seen.push(canonical);
-            let list: Vec<f64> = vals
-                .split(',')
-                .map(|v| {
-                    v.trim()
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| format!("--grid: '{key}': '{v}' is not a finite number"))
-                })
-                .collect::<Result<_, _>>()?;
-            if list.is_empty() {
-                return Err(format!("--grid: '{key}' has no values"));
-            }
-            let mut sorted = list.clone();
-            sorted.sort_by(f64::total_cmp);
-            if sorted.windows(2).any(|w| w[0] == w[1]) {
-                return Err(format!("--grid: '{key}' lists a value twice"));
-            }
-            match key.trim() {
-                "f" | "freq" | "freq_hz" => {
-                    if list.iter().any(|&f| f <= 0.0) {
-                        return Err("--grid: frequencies must be positive".into());
-                    }
-                    g.freq_hz = list
-                }
-                "wind" | "wind_mps" => g.wind_mps = list,
-                "pitch" | "pitch_deg" => g.pitch_deg = list,
-                other => {
-                    return Err(format!(
-                        "--grid: unknown key '{other}' (expected f, wind or pitch)"
-                    ));
-                }
-            }
-        }
-        g.check().map_err(|e| format!("--grid: {e}"))?;
-        Ok(g)
-    }
-
-    /// Checks the size of the grid: at least one and at most [`MAX_CONDITIONS`] conditions.
-    pub fn check(&self) -> Result<(), String> {
-        let n = self.freq_hz.len() * self.wind_mps.len() * self.pitch_deg.len();
-        if n == 0 || n > MAX_CONDITIONS {
-            return Err(format!(
-                "{n} conditions; a grid has 1 to {MAX_CONDITIONS} (raise MAX_CONDITIONS in \
-                 sim::rig to allow more)"
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// Most conditions in one grid.
-pub const MAX_CONDITIONS: usize = 10_000;
-/// Highest sample rate (Hz) of the simulated rig (`rig.sample_rate_hz`); the paper's is 7 kHz.
-pub const MAX_RATE_HZ: f64 = 100_000.0;
-/// Most samples in one simulated condition (seconds × rate): 10⁷ samples is about 24 minutes
-/// at 7 kHz and a 6 GB log; raise it here to simulate longer.
-pub const MAX_SAMPLES_PER_CONDITION: f64 = 1e7;
-/// Fewest samples in one simulated condition: every command of the project needs two.
-pub const MIN_SAMPLES_PER_CONDITION: f64 = 2.0;
-
-/// Checks a duration and rate pair against the bounds above.
-pub fn check_duration(seconds: f64, rate_hz: f64) -> Result<(), String> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_RATE_HZ) {
-        return Err(format!(
-            "sample rate {rate_hz} Hz: must be in (0, {MAX_RATE_HZ}] Hz (MAX_RATE_HZ)"
-        ));
-    }
-    let samples = seconds * rate_hz;
-    if !(seconds.is_finite() && samples <= MAX_SAMPLES_PER_CONDITION) {
-        return Err(format!(
-            "{seconds} s at {rate_hz} Hz is {samples:e} samples per condition; at most \
-             {MAX_SAMPLES_PER_CONDITION:e} (MAX_SAMPLES_PER_CONDITION), i.e. {:.0} s",
-            MAX_SAMPLES_PER_CONDITION / rate_hz
-        ));
-    }
-    let enough = samples + 1.0 >= MIN_SAMPLES_PER_CONDITION;
-    if !enough {
-        return Err(format!(
-            "{seconds} s at {rate_hz} Hz gives fewer than {MIN_SAMPLES_PER_CONDITION} samples; \
-             at least {:e} s",
-            (MIN_SAMPLES_PER_CONDITION - 1.0) / rate_hz
-        ));
-    }
-    Ok(())
-}
+/// The grid, its bounds and the duration check are the model's `rig` schema (`model::rig`).
+pub use model::rig::{
+    Grid, GridError, MAX_CONDITIONS, MAX_RATE_HZ, MAX_SAMPLES_PER_CONDITION,
+    MIN_SAMPLES_PER_CONDITION, RangeError, check_duration,
+};
 
 /// The model's `rig` section.
 #[derive(Clone, Debug, PartialEq)]
@@ -172,55 +40,19 @@ pub struct RigConfig {
 }
 
 impl RigConfig {
-    /// Reads `rig` (fields sample_rate_hz, seconds, grid.{freq_hz,wind_mps,pitch_deg}, and
-    /// optionally controller.{natural_freq_hz,damping}); errors name the field.
-    pub fn from_model(model: &Model) -> Result<Self, String> {
+    /// The model's `rig` section (validated when the model was parsed, `model::rig`); an error
+    /// names the model when it has none.
+    pub fn from_model(model: &Model) -> Result<Self, Error> {
         let rig = model
-            .extra
-            .get("rig")
-            .ok_or_else(|| format!("model '{}': no 'rig' section", model.name))?;
-        let num = |v: Option<&Value>, f: &str| -> Result<f64, String> {
-            v.and_then(Value::as_f64)
-                .filter(|x| x.is_finite() && *x > 0.0)
-                .ok_or_else(|| format!("rig: field '{f}' must be a positive number"))
-        };
-        let list = |f: &str| -> Result<Vec<f64>, String> {
-            let a = rig
-                .get("grid")
-                .and_then(|g| g.get(f))
-                .and_then(Value::as_array)
-                .ok_or_else(|| format!("rig: field 'grid.{f}' must be an array of numbers"))?;
-            a.iter()
-                .map(|x| {
-                    x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
-                        format!("rig: field 'grid.{f}': entries must be finite numbers")
-                    })
-                })
-                .collect()
-        };
-        let controller = match rig.get("controller") {
-            None => (60.0, 1.0),
-            Some(c) => (
-                num(c.get("natural_freq_hz"), "controller.natural_freq_hz")?,
-                num(c.get("damping"), "controller.damping")?,
-            ),
-        };
-        let cfg = RigConfig {
-            sample_rate_hz: num(rig.get("sample_rate_hz"), "sample_rate_hz")?,
-            seconds: num(rig.get("seconds"), "seconds")?,
-            grid: Grid {
-                freq_hz: list("freq_hz")?,
-                wind_mps: list("wind_mps")?,
-                pitch_deg: list("pitch_deg")?,
-            },
-            controller,
-        };
-        check_duration(cfg.seconds, cfg.sample_rate_hz)
-            .map_err(|e| format!("rig: fields 'seconds', 'sample_rate_hz': {e}"))?;
-        cfg.grid
-            .check()
-            .map_err(|e| format!("rig: field 'grid': {e}"))?;
-        Ok(cfg)
+            .rig
+            .as_ref()
+            .ok_or_else(|| model::missing_section(model, "rig"))?;
+        Ok(RigConfig {
+            sample_rate_hz: rig.sample_rate_hz,
+            seconds: rig.seconds,
+            grid: rig.grid.clone(),
+            controller: (rig.controller.natural_freq_hz, rig.controller.damping),
+        })
     }
 }
 
@@ -266,7 +98,7 @@ where
 {
     let mut sim = Simulator::<D, NJ, NV>::new(&scenario.apply_to_model(model)?)?;
     sim.set_scenario(scenario.physics(model)?);
-    let gait = SineGait::from_model(model, cond.freq_hz).map_err(Error::Sim)?;
+    let gait = SineGait::from_model(model, cond.freq_hz)?;
     let cols = log_columns(model, opts.rig);
     let mut log = Log::new(cols);
     let mut rng = rng(sensors.seed, stream);
@@ -355,7 +187,7 @@ impl GenerateOptions {
             seed: sensors.seed,
             noise_free: false,
             rig: RigKind::Tethered,
-            scenario: Scenario::from_model(model)?,
+            scenario: Scenario::from_model(model),
             conditions: None,
         })
     }

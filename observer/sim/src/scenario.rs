@@ -16,9 +16,10 @@
 
 use super::kinematics::{Frames, Kinematics, exp_so3};
 use generated::FloatingConfig;
+use crate::Error;
 use model::Model;
+use model::rig::ScenarioName;
 use nalgebra::{SMatrix, SVector, Vector3};
-use serde_json::Value;
 use std::f64::consts::TAU;
 use std::fmt;
 use std::str::FromStr;
@@ -104,52 +105,53 @@ impl Scenario {
     }
 
     /// Checks the parameters (finite, in range).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Error> {
         match *self {
             Scenario::Nominal => Ok(()),
             Scenario::Gust(g) => {
                 if g.amplitude_mps.is_finite() && g.freq_hz.is_finite() && g.freq_hz >= 0.0 {
                     Ok(())
                 } else {
-                    Err(format!(
+                    Err(Error::Sim(format!(
                         "gust: amplitude and frequency must be finite, got {g:?}"
-                    ))
+                    )))
                 }
             }
             Scenario::DamagedWing { area_fraction, .. } => {
                 if area_fraction > 0.0 && area_fraction <= 1.0 {
                     Ok(())
                 } else {
-                    Err(format!(
+                    Err(Error::Sim(format!(
                         "damaged wing: area fraction must be in (0, 1], got {area_fraction}"
-                    ))
+                    )))
                 }
             }
             Scenario::WingMass { mass_kg, .. } => {
                 if mass_kg.is_finite() && (0.0..=1.0).contains(&mass_kg) {
                     Ok(())
                 } else {
-                    Err(format!(
+                    Err(Error::Sim(format!(
                         "wing mass: mass must be in [0, 1] kg, got {mass_kg}"
-                    ))
+                    )))
                 }
             }
         }
     }
 
-    /// The scenario of a model's optional `rig.scenario` field (a name as in [`FromStr`]),
-    /// or [`Scenario::Nominal`] when there is none.
-    pub fn from_model(model: &Model) -> Result<Scenario, String> {
-        match model.extra.get("rig").and_then(|r| r.get("scenario")) {
-            None | Some(Value::Null) => Ok(Scenario::Nominal),
-            Some(Value::String(s)) => s.parse().map_err(|e| format!("rig: field 'scenario': {e}")),
-            Some(_) => Err("rig: field 'scenario' must be a string".into()),
+    /// The scenario a model selects in its `rig` section (`"scenario"`, checked when the model
+    /// was parsed), with the parameters; [`Scenario::Nominal`] when it selects none.
+    pub fn from_model(model: &Model) -> Scenario {
+        match model.rig.as_ref().and_then(|r| r.scenario) {
+            None | Some(ScenarioName::Nominal) => Scenario::Nominal,
+            Some(ScenarioName::Gust) => Scenario::GUST,
+            Some(ScenarioName::DamagedWing) => Scenario::DAMAGED_WING,
+            Some(ScenarioName::WingMass) => Scenario::WING_MASS,
         }
     }
 
     /// The model the simulator runs: the damaged wing scales the chords of that side's plates
     /// about their quarter-chord lines; every other scenario leaves the model as it is.
-    pub fn apply_to_model(&self, model: &Model) -> Result<Model, String> {
+    pub fn apply_to_model(&self, model: &Model) -> Result<Model, Error> {
         let Scenario::DamagedWing {
             side,
             area_fraction,
@@ -159,43 +161,32 @@ impl Scenario {
         };
         self.validate()?;
         let mut out = model.clone();
-        let surfaces = out
-            .extra
-            .get_mut("aero")
-            .and_then(|a| a.get_mut("surfaces"))
-            .and_then(Value::as_array_mut)
-            .ok_or("damaged wing: the model has no aero.surfaces")?;
+        let plates = out
+            .aero
+            .as_mut()
+            .ok_or_else(|| model::missing_section(model, "aero"))?;
         let mut damaged = 0;
-        for (i, s) in surfaces.iter_mut().enumerate() {
-            let name = s.get("body").and_then(Value::as_str).unwrap_or_default();
-            let body = model
-                .body_index(name)
-                .ok_or(format!("aero.surfaces[{i}]: no body named '{name}'"))?;
-            if side_of(model, body) != Some(side) {
+        for s in &mut plates.surfaces {
+            if side_of(model, s.body) != Some(side) {
                 continue;
             }
-            let chord = s.get("chord").and_then(Value::as_f64).ok_or(format!(
-                "aero.surfaces[{i}]: field 'chord' must be a number"
-            ))?;
-            let x_le = s
-                .get("x_le")
-                .and_then(Value::as_f64)
-                .ok_or(format!("aero.surfaces[{i}]: field 'x_le' must be a number"))?;
             // Narrower about the quarter-chord line: only the area changes, not the line
             // where the strips' forces act.
-            let new_chord = chord * area_fraction;
-            s["chord"] = Value::from(new_chord);
-            s["x_le"] = Value::from(x_le - 0.25 * chord + 0.25 * new_chord);
+            let new_chord = s.chord * area_fraction;
+            s.x_le = s.x_le - 0.25 * s.chord + 0.25 * new_chord;
+            s.chord = new_chord;
             damaged += 1;
         }
         if damaged == 0 {
-            return Err(format!("damaged wing: no plate on the {side:?} side"));
+            return Err(Error::Sim(format!(
+                "damaged wing: no plate on the {side:?} side"
+            )));
         }
         Ok(out)
     }
 
     /// The gust and point-mass terms of this scenario for `model`'s simulator.
-    pub fn physics(&self, model: &Model) -> Result<Physics, String> {
+    pub fn physics(&self, model: &Model) -> Result<Physics, Error> {
         self.validate()?;
         let mut p = Physics::default();
         match *self {
@@ -254,7 +245,7 @@ fn side_of(model: &Model, mut body: usize) -> Option<Side> {
 
 /// The centre of the outermost (deepest) plate of a side: its body and the plate's centre in
 /// that body's frame (mid-chord, mid-span, in the plate plane).
-fn wing_centre(model: &Model, side: Side) -> Result<(usize, Vector3<f64>), String> {
+fn wing_centre(model: &Model, side: Side) -> Result<(usize, Vector3<f64>), Error> {
     let aero = crate::aero::Aero::from_model(model)?;
     let depth = |mut b: usize| {
         let mut d = 0;
@@ -269,7 +260,7 @@ fn wing_centre(model: &Model, side: Side) -> Result<(usize, Vector3<f64>), Strin
         .iter()
         .filter(|s| side_of(model, s.body) == Some(side))
         .max_by_key(|s| depth(s.body))
-        .ok_or(format!("wing mass: no plate on the {side:?} side"))?;
+        .ok_or_else(|| Error::Sim(format!("wing mass: no plate on the {side:?} side")))?;
     Ok((
         s.body,
         Vector3::new(s.x_le - 0.5 * s.chord, 0.5 * (s.y_start + s.y_end), 0.0),

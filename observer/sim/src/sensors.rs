@@ -31,9 +31,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use serde_json::{Map, Value};
 use std::f64::consts::PI;
-use std::fmt;
 
 pub use observer::filters::{DEFAULT_ZERO_PHASE_HALF_WINDOW_S, zero_phase_velocity};
 
@@ -430,30 +428,6 @@ impl Default for SensorConfig {
     }
 }
 
-/// A rejected `sensors` section; names the field.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SensorConfigError {
-    /// The offending field, as a path (`sensors.load_cell.force_noise_n`).
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for SensorConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "field '{}': {}", self.field, self.message)
-    }
-}
-
-impl std::error::Error for SensorConfigError {}
-
-fn cfg_err(field: &str, message: impl Into<String>) -> SensorConfigError {
-    SensorConfigError {
-        field: field.to_string(),
-        message: message.into(),
-    }
-}
-
 impl SensorConfig {
     /// Ideal sensors: no noise, no bias, exact encoders (and true velocities).
     pub fn noise_free() -> Self {
@@ -469,176 +443,48 @@ impl SensorConfig {
         self.load_cell == LoadCell::ideal() && self.encoder.is_exact()
     }
 
-    /// The configuration of a model: its `sensors` section, or the defaults without one.
-    pub fn from_model(model: &model::Model) -> Result<Self, SensorConfigError> {
-        match model.extra.get("sensors") {
-            Some(v) => Self::from_value(v),
-            None => Ok(Self::default()),
-        }
-    }
-
-    /// Parses a `sensors` section (see the module documentation). Unknown fields are rejected
-    /// so that a misspelt setting is not silently ignored.
-    pub fn from_value(value: &Value) -> Result<Self, SensorConfigError> {
-        let root = "sensors";
-        let obj = as_object(value, root)?;
-        check_keys(
-            obj,
-            root,
-            &["seed", "noise_free", "load_cell", "encoder", "description"],
-        )?;
+    /// The configuration of a model: its `sensors` section (validated when the model was
+    /// parsed, `model::sensors`) over the defaults, or the defaults without one. The `Result`
+    /// is the crate's error for symmetry with the other section readers; a parsed model always
+    /// gives `Ok`.
+    pub fn from_model(model: &model::Model) -> Result<Self, crate::Error> {
+        let Some(s) = &model.sensors else {
+            return Ok(Self::default());
+        };
         let mut cfg = SensorConfig::default();
-        if let Some(v) = obj.get("seed") {
-            cfg.seed = v
-                .as_u64()
-                .ok_or_else(|| cfg_err("sensors.seed", "must be a non-negative integer"))?;
+        if let Some(seed) = s.seed {
+            cfg.seed = seed;
         }
-        if let Some(lc) = obj.get("load_cell") {
-            let p = "sensors.load_cell";
-            let o = as_object(lc, p)?;
-            check_keys(
-                o,
-                p,
-                &[
-                    "force_noise_n",
-                    "torque_noise_nm",
-                    "force_bias_n",
-                    "torque_bias_nm",
-                ],
-            )?;
-            if let Some(v) = o.get("force_noise_n") {
-                cfg.load_cell.force_noise_n = non_negative(v, "sensors.load_cell.force_noise_n")?;
-            }
-            if let Some(v) = o.get("torque_noise_nm") {
-                cfg.load_cell.torque_noise_nm =
-                    non_negative(v, "sensors.load_cell.torque_noise_nm")?;
-            }
-            if let Some(v) = o.get("force_bias_n") {
-                cfg.load_cell.force_bias_n = vec3(v, "sensors.load_cell.force_bias_n")?;
-            }
-            if let Some(v) = o.get("torque_bias_nm") {
-                cfg.load_cell.torque_bias_nm = vec3(v, "sensors.load_cell.torque_bias_nm")?;
-            }
+        if s.noise_free {
+            cfg = SensorConfig::noise_free();
+            cfg.seed = s.seed.unwrap_or(cfg.seed);
+            return Ok(cfg);
         }
-        if let Some(enc) = obj.get("encoder") {
-            let p = "sensors.encoder";
-            let o = as_object(enc, p)?;
-            check_keys(
-                o,
-                p,
-                &[
-                    "counts_per_rev",
-                    "velocity_bandwidth_hz",
-                    "velocity",
-                    "zero_phase_half_window_s",
-                ],
-            )?;
-            if let Some(v) = o.get("counts_per_rev") {
-                let f = "sensors.encoder.counts_per_rev";
-                cfg.encoder.counts_per_rev = v
-                    .as_u64()
-                    .ok_or_else(|| cfg_err(f, "must be a non-negative integer (0 = exact)"))?;
-            }
-            if let Some(v) = o.get("velocity_bandwidth_hz") {
-                cfg.encoder.velocity_bandwidth_hz =
-                    positive(v, "sensors.encoder.velocity_bandwidth_hz")?;
-            }
-            let half_window_s = match o.get("zero_phase_half_window_s") {
-                Some(v) => positive(v, "sensors.encoder.zero_phase_half_window_s")?,
-                None => DEFAULT_ZERO_PHASE_HALF_WINDOW_S,
-            };
-            match o.get("velocity").map(|v| v.as_str()) {
-                None | Some(Some("tracking")) => {
-                    if o.contains_key("zero_phase_half_window_s") {
-                        return Err(cfg_err(
-                            "sensors.encoder.zero_phase_half_window_s",
-                            "only used with \"velocity\": \"zero_phase\"",
-                        ));
-                    }
-                }
-                Some(Some("zero_phase")) => {
-                    cfg.encoder.velocity = VelocityMethod::ZeroPhase { half_window_s };
-                }
-                Some(_) => {
-                    return Err(cfg_err(
-                        "sensors.encoder.velocity",
-                        "must be \"tracking\" (online) or \"zero_phase\" (offline)",
-                    ));
+        let lc = &s.load_cell;
+        let cell = &mut cfg.load_cell;
+        cell.force_noise_n = lc.force_noise_n.unwrap_or(cell.force_noise_n);
+        cell.torque_noise_nm = lc.torque_noise_nm.unwrap_or(cell.torque_noise_nm);
+        cell.force_bias_n = lc.force_bias_n.unwrap_or(cell.force_bias_n);
+        cell.torque_bias_nm = lc.torque_bias_nm.unwrap_or(cell.torque_bias_nm);
+        let e = &s.encoder;
+        let enc = &mut cfg.encoder;
+        enc.counts_per_rev = e.counts_per_rev.unwrap_or(enc.counts_per_rev);
+        enc.velocity_bandwidth_hz = e.velocity_bandwidth_hz.unwrap_or(enc.velocity_bandwidth_hz);
+        enc.velocity = match e.velocity {
+            None | Some(model::sensors::Velocity::Tracking) => VelocityMethod::Tracking,
+            Some(model::sensors::Velocity::ZeroPhase { half_window_s }) => {
+                VelocityMethod::ZeroPhase {
+                    half_window_s: half_window_s.unwrap_or(DEFAULT_ZERO_PHASE_HALF_WINDOW_S),
                 }
             }
-        }
-        if let Some(v) = obj.get("noise_free") {
-            let nf = v
-                .as_bool()
-                .ok_or_else(|| cfg_err("sensors.noise_free", "must be true or false"))?;
-            if nf {
-                let seed = cfg.seed;
-                cfg = SensorConfig::noise_free();
-                cfg.seed = seed;
-            }
-        }
+        };
         Ok(cfg)
     }
-}
-
-fn as_object<'a>(v: &'a Value, field: &str) -> Result<&'a Map<String, Value>, SensorConfigError> {
-    v.as_object()
-        .ok_or_else(|| cfg_err(field, "must be a JSON object"))
-}
-
-fn check_keys(
-    o: &Map<String, Value>,
-    path: &str,
-    allowed: &[&str],
-) -> Result<(), SensorConfigError> {
-    match o.keys().find(|k| !allowed.contains(&k.as_str())) {
-        Some(k) => Err(cfg_err(
-            &format!("{path}.{k}"),
-            format!("unknown field (expected one of: {})", allowed.join(", ")),
-        )),
-        None => Ok(()),
-    }
-}
-
-fn number(v: &Value, field: &str) -> Result<f64, SensorConfigError> {
-    match v.as_f64() {
-        Some(x) if x.is_finite() => Ok(x),
-        _ => Err(cfg_err(field, "must be a finite number")),
-    }
-}
-
-fn non_negative(v: &Value, field: &str) -> Result<f64, SensorConfigError> {
-    let x = number(v, field)?;
-    if x < 0.0 {
-        return Err(cfg_err(field, format!("must be ≥ 0, got {x}")));
-    }
-    Ok(x)
-}
-
-fn positive(v: &Value, field: &str) -> Result<f64, SensorConfigError> {
-    let x = number(v, field)?;
-    if x <= 0.0 {
-        return Err(cfg_err(field, format!("must be > 0, got {x}")));
-    }
-    Ok(x)
-}
-
-fn vec3(v: &Value, field: &str) -> Result<[f64; 3], SensorConfigError> {
-    let a = v
-        .as_array()
-        .filter(|a| a.len() == 3)
-        .ok_or_else(|| cfg_err(field, "must be an array of 3 numbers"))?;
-    let mut out = [0.0; 3];
-    for (i, x) in a.iter().enumerate() {
-        out[i] = number(x, &format!("{field}[{i}]"))?;
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::json;
 
     #[test]
     fn same_seed_gives_bit_identical_load_cell_samples() {
@@ -934,86 +780,66 @@ mod tests {
         assert_eq!(q[0], Encoder::default().quantize(0.1));
     }
 
+    /// A one-body model with this `sensors` section.
+    fn with_sensors(section: &str) -> Result<model::Model, model::ModelError> {
+        model::parse(
+            &format!(
+                r#"{{"name": "m", "gravity": 9.81, "base": "floating", "coordinates": [],
+                    "bodies": [{{"name": "b", "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]}}],
+                    "sensors": {section}}}"#
+            ),
+            "m.json",
+        )
+    }
+
+    fn config(section: &str) -> SensorConfig {
+        SensorConfig::from_model(&with_sensors(section).expect("valid")).expect("config")
+    }
+
     #[test]
-    fn parses_the_sensors_section() {
-        let v = json!({"seed": 9, "load_cell": {"force_noise_n": 0.001, "torque_bias_nm": [1e-6, 0, 0]},
-                       "encoder": {"counts_per_rev": 4096}});
-        let c = SensorConfig::from_value(&v).expect("valid");
+    fn reads_the_sensors_section_over_the_defaults() {
+        let c = config(
+            r#"{"seed": 9, "load_cell": {"force_noise_n": 0.001, "torque_bias_nm": [1e-6, 0, 0]},
+                "encoder": {"counts_per_rev": 4096}}"#,
+        );
         assert_eq!(c.seed, 9);
         assert_eq!(c.load_cell.force_noise_n, 0.001);
         assert_eq!(c.load_cell.torque_noise_nm, DEFAULT_TORQUE_NOISE_NM);
         assert_eq!(c.load_cell.torque_bias_nm, [1e-6, 0.0, 0.0]);
         assert_eq!(c.encoder.counts_per_rev, 4096);
-        let c = SensorConfig::from_value(&json!({"seed": 3, "noise_free": true})).expect("valid");
+        assert_eq!(c.encoder.velocity_bandwidth_hz, DEFAULT_VELOCITY_BANDWIDTH_HZ);
+        let c = config(r#"{"seed": 3, "noise_free": true}"#);
         assert!(c.is_noise_free());
         assert_eq!(c.seed, 3);
+        assert_eq!(config("{}"), SensorConfig::default());
         assert_eq!(
-            SensorConfig::from_value(&json!({})).expect("ok"),
-            SensorConfig::default()
-        );
-        let c = SensorConfig::from_value(&json!({"encoder": {"velocity": "zero_phase"}}))
-            .expect("valid");
-        assert_eq!(
-            c.encoder.velocity,
+            config(r#"{"encoder": {"velocity": "zero_phase"}}"#).encoder.velocity,
             VelocityMethod::ZeroPhase {
                 half_window_s: DEFAULT_ZERO_PHASE_HALF_WINDOW_S
             }
         );
-        let c = SensorConfig::from_value(
-            &json!({"encoder": {"velocity": "zero_phase", "zero_phase_half_window_s": 0.01}}),
-        )
-        .expect("valid");
         assert_eq!(
-            c.encoder.velocity,
+            config(r#"{"encoder": {"velocity": "zero_phase", "zero_phase_half_window_s": 0.01}}"#)
+                .encoder
+                .velocity,
             VelocityMethod::ZeroPhase {
                 half_window_s: 0.01
             }
         );
-        for (bad, field) in [
-            (json!({"seed": -1}), "sensors.seed"),
-            (
-                json!({"load_cell": {"force_noise_n": -1}}),
-                "sensors.load_cell.force_noise_n",
-            ),
-            (
-                json!({"load_cell": {"force_noise_n": "x"}}),
-                "sensors.load_cell.force_noise_n",
-            ),
-            (
-                json!({"load_cell": {"force_bias_n": [0, 0]}}),
-                "sensors.load_cell.force_bias_n",
-            ),
-            (
-                json!({"load_cell": {"force_bias_n": [0, "a", 0]}}),
-                "sensors.load_cell.force_bias_n[1]",
-            ),
-            (
-                json!({"encoder": {"counts_per_rev": 1.5}}),
-                "sensors.encoder.counts_per_rev",
-            ),
-            (
-                json!({"encoder": {"velocity_bandwidth_hz": 0}}),
-                "sensors.encoder.velocity_bandwidth_hz",
-            ),
-            (json!({"encoder": {"cpr": 10}}), "sensors.encoder.cpr"),
-            (json!({"noise_free": 1}), "sensors.noise_free"),
-            (
-                json!({"encoder": {"velocity": "magic"}}),
-                "sensors.encoder.velocity",
-            ),
-            (
-                json!({"encoder": {"zero_phase_half_window_s": 0.01}}),
-                "sensors.encoder.zero_phase_half_window_s",
-            ),
-            (
-                json!({"encoder": {"velocity": "zero_phase", "zero_phase_half_window_s": 0}}),
-                "sensors.encoder.zero_phase_half_window_s",
-            ),
-            (json!([1]), "sensors"),
-        ] {
-            let e = SensorConfig::from_value(&bad).expect_err("must be rejected");
-            assert_eq!(e.field, field, "{e}");
-        }
+        assert_eq!(
+            config(r#"{"encoder": {"velocity": "tracking"}}"#).encoder.velocity,
+            VelocityMethod::Tracking
+        );
+        // Without a section: the defaults.
+        let m = with_sensors("{}").expect("valid");
+        let bare = model::Model {
+            sensors: None,
+            ..m
+        };
+        assert_eq!(
+            SensorConfig::from_model(&bare).expect("defaults"),
+            SensorConfig::default()
+        );
     }
 
     #[test]

@@ -64,15 +64,22 @@ fn scenario_logs_keep_the_nominal_wind_and_the_damage_breaks_the_symmetry() {
         Ok(Scenario::DAMAGED_WING)
     );
     assert!("hail".parse::<Scenario>().is_err());
-    // Selectable by the model's rig section too; a bad value names the field.
-    let mut model = aerobat_model().unwrap();
-    assert_eq!(Scenario::from_model(&model), Ok(Scenario::Nominal));
-    model.extra["rig"]["scenario"] = "wing-mass".into();
-    assert_eq!(Scenario::from_model(&model), Ok(Scenario::WING_MASS));
+    // Selectable by the model's rig section too; a bad value names the section and field.
+    assert_eq!(Scenario::from_model(&aerobat_model().unwrap()), Scenario::Nominal);
+    let with = |name: &str| {
+        observer::AEROBAT_JSON.replacen(
+            "\"rig\": {",
+            &format!("\"rig\": {{\"scenario\": \"{name}\", "),
+            1,
+        )
+    };
+    let model = model::parse(&with("wing-mass"), "aerobat.json").unwrap();
+    assert_eq!(Scenario::from_model(&model), Scenario::WING_MASS);
     let opts = sim::GenerateOptions::from_model(&model, "unused".into()).unwrap();
     assert_eq!(opts.scenario, Scenario::WING_MASS);
-    model.extra["rig"]["scenario"] = "hail".into();
-    assert!(Scenario::from_model(&model).is_err_and(|e| e.contains("rig: field 'scenario'")));
+    let e = model::parse(&with("hail"), "aerobat.json").unwrap_err();
+    assert_eq!((e.location.as_str(), e.field.as_str()), ("rig", "scenario"), "{e}");
+    assert!(e.line.is_some(), "{e}");
 }
 
 /// The simulator's point mass (compiled dynamics + m JᵀJ, m Jᵀ(J̇v + g e3)) against the
