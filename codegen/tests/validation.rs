@@ -54,7 +54,10 @@ fn malformed_json_names_line_and_column() {
     let e = parse("{\n  \"name\": \"m\",\n  oops\n}", FILE).expect_err("malformed");
     assert_eq!((e.line, e.column), (Some(3), Some(3)));
     assert!(e.message.contains("malformed JSON"));
-    assert!(e.to_string().starts_with("test.json:3:3: malformed JSON"), "{e}");
+    assert!(
+        e.to_string().starts_with("test.json:3:3: malformed JSON"),
+        "{e}"
+    );
 }
 
 #[test]

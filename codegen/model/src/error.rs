@@ -116,12 +116,15 @@ fn translate(file: &str, text: &str, path: Vec<Segment>, inner: serde_json::Erro
     let mut path = path;
     // Errors about a key of an object (unknown, duplicate or missing) name the key.
     let (key_message, key) = key_error(&message);
+    let keyed = key.is_some();
     if let Some(key) = key {
         if !matches!(path.last(), Some(Segment::Key(k)) if *k == key) {
             path.push(Segment::Key(key));
         }
         message = key_message;
-    } else {
+    }
+    let full = path.clone();
+    if !keyed {
         message = plain(&message);
         // An entry of an array: name the array, say which entry.
         if let Some(Segment::Index(i)) = path.last().cloned()
@@ -132,7 +135,8 @@ fn translate(file: &str, text: &str, path: Vec<Segment>, inner: serde_json::Erro
             message = format!("entry {i}: {message}");
         }
     }
-    let (location, field) = locate(text, &path);
+    let (location, _) = locate(text, &full);
+    let (_, field) = locate(text, &path);
     position(ModelError::at(file, &location, &field, message))
 }
 
@@ -175,9 +179,7 @@ fn locate(text: &str, path: &[Segment]) -> (String, String) {
         {
             (s.clone(), join(rest))
         }
-        [Segment::Key(s), Segment::Index(_), ..] if s == "coordinates" => {
-            (s.clone(), s.clone())
-        }
+        [Segment::Key(s), Segment::Index(_), ..] if s == "coordinates" => (s.clone(), s.clone()),
         _ => (String::new(), join(path)),
     }
 }
@@ -206,10 +208,7 @@ fn key_error(message: &str) -> (String, Option<String>) {
         let end = rest.find('`')?;
         Some((rest[..end].to_string(), rest[end + 1..].to_string()))
     };
-    if let Some((key, tail)) = message
-        .strip_prefix("unknown field ")
-        .and_then(quoted)
-    {
+    if let Some((key, tail)) = message.strip_prefix("unknown field ").and_then(quoted) {
         let expected = tail.trim_start_matches(", ").replace('`', "'");
         return (format!("unknown field; {expected}"), Some(key));
     }

@@ -3,8 +3,8 @@
 //! Duplicate keys are errors too (derived structs refuse them; [`UniqueMap`] does for maps).
 //! Nothing here checks values: [`crate::validate`] turns these into the [`crate::Model`].
 
-use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use std::fmt;
 
 /// The whole file.
@@ -15,17 +15,17 @@ pub(crate) struct ModelFile {
     pub gravity: f64,
     pub base: BaseFile,
     pub coordinates: Vec<String>,
-    pub bodies: Vec<BodyFile>,
+    pub bodies: Vec<Obj<BodyFile>>,
     #[serde(default)]
     pub description: Option<String>,
     #[serde(default)]
-    pub gait: Option<crate::gait::GaitFile>,
+    pub gait: Option<Obj<crate::gait::GaitFile>>,
     #[serde(default)]
-    pub aero: Option<crate::plates::AeroFile>,
+    pub aero: Option<Obj<crate::plates::AeroFile>>,
     #[serde(default)]
-    pub rig: Option<crate::rig::RigFile>,
+    pub rig: Option<Obj<crate::rig::RigFile>>,
     #[serde(default)]
-    pub sensors: Option<crate::sensors::SensorsFile>,
+    pub sensors: Option<Obj<crate::sensors::SensorsFile>>,
 }
 
 #[derive(Deserialize)]
@@ -44,7 +44,7 @@ pub(crate) struct BodyFile {
     #[serde(default)]
     pub origin: Option<OriginFile>,
     #[serde(default)]
-    pub joints: Option<Vec<JointFile>>,
+    pub joints: Option<Vec<Obj<JointFile>>>,
     pub mass: f64,
     pub com: [f64; 3],
     pub inertia: InertiaFile,
@@ -93,7 +93,7 @@ pub(crate) struct JointFile {
     #[serde(default)]
     pub axis: Option<[f64; 3]>,
     #[serde(default)]
-    pub limits: Option<LimitsFile>,
+    pub limits: Option<Obj<LimitsFile>>,
 }
 
 #[derive(Deserialize, PartialEq)]
@@ -115,6 +115,28 @@ pub(crate) struct LimitsFile {
     pub velocity: Option<f64>,
     #[serde(default)]
     pub effort: Option<f64>,
+}
+
+/// A JSON object read into `T`, and nothing else: serde's derived structs also accept an
+/// array of their fields in order (`[60, 1]` for `{"natural_freq_hz": 60, "damping": 1}`),
+/// which a hand-edited file should not be able to do by accident.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Obj<T>(pub T);
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Obj<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+            type Value = T;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+                T::deserialize(de::value::MapAccessDeserializer::new(map))
+            }
+        }
+        d.deserialize_map(V(std::marker::PhantomData)).map(Obj)
+    }
 }
 
 /// An array or an object, each read by its own type (so the object's unknown and duplicate

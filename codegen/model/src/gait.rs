@@ -21,7 +21,7 @@
 //!   defines the downstroke: the half-cycle in which it decreases. It must move.
 
 use crate::ModelError;
-use crate::file::UniqueMap;
+use crate::file::{Obj, UniqueMap};
 use serde::Deserialize;
 use std::f64::consts::PI;
 
@@ -83,7 +83,7 @@ pub(crate) struct GaitFile {
     description: Option<String>,
     #[serde(default)]
     stroke_coordinate: Option<String>,
-    angles: UniqueMap<AngleFile>,
+    angles: UniqueMap<Obj<AngleFile>>,
 }
 
 #[derive(Deserialize)]
@@ -155,7 +155,7 @@ pub(crate) fn validate(
 
 /// The term of `name`, following `same_as` links (at most `limit` of them, so a cycle fails).
 fn resolve(
-    angles: &UniqueMap<AngleFile>,
+    angles: &UniqueMap<Obj<AngleFile>>,
     name: &str,
     limit: usize,
     file: &str,
@@ -165,7 +165,7 @@ fn resolve(
     for _ in 0..=limit {
         let path = format!("angles.{current}");
         let entry = match angles.get(&current) {
-            Some(e) => e,
+            Some(Obj(e)) => e,
             None if current == name => {
                 return Err(err(path, "missing: every coordinate needs a gait entry"));
             }

@@ -241,7 +241,7 @@ pub fn load(path: &Path) -> Result<Model, ModelError> {
 /// Parses and validates model JSON. `file` is used in error messages only.
 pub fn parse(text: &str, file: &str) -> Result<Model, ModelError> {
     let mut de = serde_json::Deserializer::from_str(text);
-    let raw: file::ModelFile =
+    let file::Obj(raw): file::Obj<file::ModelFile> =
         serde_path_to_error::deserialize(&mut de).map_err(|e| error::from_serde(file, text, e))?;
     // Nothing but whitespace may follow the object.
     de.end().map_err(|e| error::from_json(file, e))?;

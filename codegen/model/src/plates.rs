@@ -6,6 +6,7 @@
 //! `y_start..y_end` of the body frame, leading edge at `x = x_le`, chord running along −x. It is
 //! cut into `strips` equal spanwise strips whose force acts at the quarter chord.
 
+use crate::file::Obj;
 use crate::{Model, ModelError};
 use serde::Deserialize;
 
@@ -64,7 +65,7 @@ pub(crate) struct AeroFile {
     description: Option<String>,
     rho: f64,
     strips: f64,
-    surfaces: Vec<SurfaceFile>,
+    surfaces: Vec<Obj<SurfaceFile>>,
 }
 
 #[derive(Deserialize)]
@@ -97,14 +98,17 @@ pub(crate) fn validate(a: AeroFile, bodies: &[&str], file: &str) -> Result<Plate
         ));
     }
     let mut surfaces = Vec::with_capacity(a.surfaces.len());
-    for (i, s) in a.surfaces.into_iter().enumerate() {
+    for (i, Obj(s)) in a.surfaces.into_iter().enumerate() {
         let f = |k: &str| format!("surfaces[{i}].{k}");
         let body = bodies
             .iter()
             .position(|b| *b == s.body)
             .ok_or_else(|| err(&f("body"), format!("no body named '{}'", s.body)))?;
         if !(s.chord > 0.0) {
-            return Err(err(&f("chord"), format!("must be positive, got {}", s.chord)));
+            return Err(err(
+                &f("chord"),
+                format!("must be positive, got {}", s.chord),
+            ));
         }
         if s.y_end == s.y_start {
             return Err(err(&f("y_end"), "must differ from 'y_start'".into()));

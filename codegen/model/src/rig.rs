@@ -18,6 +18,7 @@
 //! damping 1; both positive). `scenario` is optional (default `nominal`).
 
 use crate::ModelError;
+use crate::file::Obj;
 use serde::{Deserialize, Serialize};
 
 /// Most conditions in one grid.
@@ -304,19 +305,17 @@ pub(crate) struct RigFile {
     description: Option<String>,
     sample_rate_hz: f64,
     seconds: f64,
-    grid: Grid,
+    grid: Obj<Grid>,
     #[serde(default)]
-    controller: Option<Controller>,
+    controller: Option<Obj<Controller>>,
     #[serde(default)]
     scenario: Option<ScenarioName>,
 }
 
 pub(crate) fn validate(r: RigFile, file: &str) -> Result<Rig, ModelError> {
+    let grid = r.grid.0;
     let err = |field: &str, msg: String| ModelError::at(file, "rig", field, msg);
-    for (field, x) in [
-        ("sample_rate_hz", r.sample_rate_hz),
-        ("seconds", r.seconds),
-    ] {
+    for (field, x) in [("sample_rate_hz", r.sample_rate_hz), ("seconds", r.seconds)] {
         if !(x > 0.0 && x.is_finite()) {
             return Err(err(field, format!("must be a positive number, got {x}")));
         }
@@ -324,9 +323,9 @@ pub(crate) fn validate(r: RigFile, file: &str) -> Result<Rig, ModelError> {
     check_duration(r.seconds, r.sample_rate_hz)
         .map_err(|e| err("seconds", format!("with 'sample_rate_hz': {e}")))?;
     for (key, list) in [
-        ("freq_hz", &r.grid.freq_hz),
-        ("wind_mps", &r.grid.wind_mps),
-        ("pitch_deg", &r.grid.pitch_deg),
+        ("freq_hz", &grid.freq_hz),
+        ("wind_mps", &grid.wind_mps),
+        ("pitch_deg", &grid.pitch_deg),
     ] {
         let field = format!("grid.{key}");
         if list.is_empty() {
@@ -339,14 +338,14 @@ pub(crate) fn validate(r: RigFile, file: &str) -> Result<Rig, ModelError> {
             return Err(err(&field, "lists a value twice".into()));
         }
     }
-    if let Some(f) = r.grid.freq_hz.iter().find(|&&f| f <= 0.0) {
+    if let Some(f) = grid.freq_hz.iter().find(|&&f| f <= 0.0) {
         return Err(err(
             "grid.freq_hz",
             format!("frequencies must be positive, got {f}"),
         ));
     }
-    r.grid.check().map_err(|e| err("grid", e.to_string()))?;
-    let controller = r.controller.unwrap_or_default();
+    grid.check().map_err(|e| err("grid", e.to_string()))?;
+    let controller = r.controller.map(|c| c.0).unwrap_or_default();
     for (field, x) in [
         ("controller.natural_freq_hz", controller.natural_freq_hz),
         ("controller.damping", controller.damping),
@@ -359,7 +358,7 @@ pub(crate) fn validate(r: RigFile, file: &str) -> Result<Rig, ModelError> {
         description: r.description,
         sample_rate_hz: r.sample_rate_hz,
         seconds: r.seconds,
-        grid: r.grid,
+        grid,
         controller,
         scenario: r.scenario,
     })

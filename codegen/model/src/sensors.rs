@@ -18,6 +18,7 @@
 //! allowed with `"velocity": "zero_phase"`.
 
 use crate::ModelError;
+use crate::file::Obj;
 use serde::Deserialize;
 
 /// The validated `sensors` section (absent fields stay `None`).
@@ -87,9 +88,9 @@ pub(crate) struct SensorsFile {
     #[serde(default)]
     noise_free: Option<bool>,
     #[serde(default)]
-    load_cell: Option<LoadCellSection>,
+    load_cell: Option<Obj<LoadCellSection>>,
     #[serde(default)]
-    encoder: Option<EncoderFile>,
+    encoder: Option<Obj<EncoderFile>>,
 }
 
 #[derive(Deserialize)]
@@ -114,7 +115,7 @@ enum VelocityFile {
 
 pub(crate) fn validate(s: SensorsFile, file: &str) -> Result<Sensors, ModelError> {
     let err = |field: &str, msg: String| ModelError::at(file, "sensors", field, msg);
-    let lc = s.load_cell.unwrap_or_default();
+    let lc = s.load_cell.map(|l| l.0).unwrap_or_default();
     for (field, x) in [
         ("load_cell.force_noise_n", lc.force_noise_n),
         ("load_cell.torque_noise_nm", lc.torque_noise_nm),
@@ -125,7 +126,7 @@ pub(crate) fn validate(s: SensorsFile, file: &str) -> Result<Sensors, ModelError
             return Err(err(field, format!("must be ≥ 0, got {x}")));
         }
     }
-    let enc = s.encoder.unwrap_or(EncoderFile {
+    let enc = s.encoder.map(|e| e.0).unwrap_or(EncoderFile {
         counts_per_rev: None,
         velocity_bandwidth_hz: None,
         velocity: None,

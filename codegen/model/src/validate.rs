@@ -6,7 +6,8 @@
 //! rules and the limits; then the extra sections against the bodies and coordinates.
 
 use crate::file::{
-    BaseFile, BodyFile, InertiaFile, JointFile, JointTypeFile, LimitsFile, ModelFile, OriginFile,
+    BaseFile, BodyFile, InertiaFile, JointFile, JointTypeFile, LimitsFile, ModelFile, Obj,
+    OriginFile,
 };
 use crate::{
     Base, Body, IDENTITY, Joint, JointKind, Limits, Model, ModelError, is_safe_identifier,
@@ -56,7 +57,7 @@ impl Validator<'_> {
             .bodies
             .into_iter()
             .enumerate()
-            .map(|(i, b)| self.body(i, b, &coordinates))
+            .map(|(i, Obj(b))| self.body(i, b, &coordinates))
             .collect::<Result<_, _>>()?;
         let bodies = self.order(raw)?;
         // Every coordinate is driven by exactly one joint.
@@ -86,19 +87,19 @@ impl Validator<'_> {
         let names: Vec<&str> = bodies.iter().map(|b| b.name.as_str()).collect();
         let gait = f
             .gait
-            .map(|g| crate::gait::validate(g, &coordinates, self.file))
+            .map(|Obj(g)| crate::gait::validate(g, &coordinates, self.file))
             .transpose()?;
         let aero = f
             .aero
-            .map(|a| crate::plates::validate(a, &names, self.file))
+            .map(|Obj(a)| crate::plates::validate(a, &names, self.file))
             .transpose()?;
         let rig = f
             .rig
-            .map(|r| crate::rig::validate(r, self.file))
+            .map(|Obj(r)| crate::rig::validate(r, self.file))
             .transpose()?;
         let sensors = f
             .sensors
-            .map(|s| crate::sensors::validate(s, self.file))
+            .map(|Obj(s)| crate::sensors::validate(s, self.file))
             .transpose()?;
         Ok(Model {
             name: f.name,
@@ -115,7 +116,12 @@ impl Validator<'_> {
         })
     }
 
-    fn body(&mut self, index: usize, b: BodyFile, coords: &[String]) -> Result<RawBody, ModelError> {
+    fn body(
+        &mut self,
+        index: usize,
+        b: BodyFile,
+        coords: &[String],
+    ) -> Result<RawBody, ModelError> {
         self.check_identifier(&format!("body #{index}"), "name", &b.name)?;
         let loc = format!("body '{}'", b.name);
         let root = index == 0;
@@ -149,7 +155,7 @@ impl Validator<'_> {
                 return Err(self.err(&loc, "joints", "the root body cannot have joints"));
             }
             let n = list.len();
-            for (k, j) in list.into_iter().enumerate() {
+            for (k, Obj(j)) in list.into_iter().enumerate() {
                 if let Some(joint) = self.joint(&loc, k, j, coords)? {
                     joints.push(joint);
                 } else if n > 1 {
@@ -169,11 +175,7 @@ impl Validator<'_> {
         }
         let inertia = match b.inertia {
             InertiaFile::Diagonal(d) => [[d[0], 0.0, 0.0], [0.0, d[1], 0.0], [0.0, 0.0, d[2]]],
-            InertiaFile::Full(m) => [
-                [m.xx, m.xy, m.xz],
-                [m.xy, m.yy, m.yz],
-                [m.xz, m.yz, m.zz],
-            ],
+            InertiaFile::Full(m) => [[m.xx, m.xy, m.xz], [m.xy, m.yy, m.yz], [m.xz, m.yz, m.zz]],
         };
         check_inertia(&inertia).map_err(|m| self.err(&loc, "inertia", m))?;
         Ok(RawBody {
@@ -278,7 +280,7 @@ impl Validator<'_> {
                 self.file
             ));
         }
-        let limits = j.limits.map(|l| self.limits(l, &loc)).transpose()?;
+        let limits = j.limits.map(|Obj(l)| self.limits(l, &loc)).transpose()?;
         let coordinate = coords.iter().position(|c| *c == j.name).ok_or_else(|| {
             self.err(
                 &loc,

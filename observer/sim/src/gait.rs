@@ -302,7 +302,10 @@ mod tests {
         // -cos(φ) peaks at φ = π.
         assert!((g.downstroke_start() - PI).abs() < 1e-12);
         let without = text.replace(r#""gait""#, r#""description""#);
-        assert!(model::parse(&without, "m.json").is_err(), "description is free text");
+        assert!(
+            model::parse(&without, "m.json").is_err(),
+            "description is free text"
+        );
         let mut v: serde_json::Value = serde_json::from_str(text).expect("json");
         v.as_object_mut().expect("object").remove("gait");
         let m = model::parse(&v.to_string(), "m.json").expect("no gait section is valid");

@@ -15,8 +15,8 @@
 //! The estimators always use the nominal model.
 
 use super::kinematics::{Frames, Kinematics, exp_so3};
-use generated::FloatingConfig;
 use crate::Error;
+use generated::FloatingConfig;
 use model::Model;
 use model::rig::ScenarioName;
 use nalgebra::{SMatrix, SVector, Vector3};

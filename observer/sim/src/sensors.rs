@@ -807,13 +807,18 @@ mod tests {
         assert_eq!(c.load_cell.torque_noise_nm, DEFAULT_TORQUE_NOISE_NM);
         assert_eq!(c.load_cell.torque_bias_nm, [1e-6, 0.0, 0.0]);
         assert_eq!(c.encoder.counts_per_rev, 4096);
-        assert_eq!(c.encoder.velocity_bandwidth_hz, DEFAULT_VELOCITY_BANDWIDTH_HZ);
+        assert_eq!(
+            c.encoder.velocity_bandwidth_hz,
+            DEFAULT_VELOCITY_BANDWIDTH_HZ
+        );
         let c = config(r#"{"seed": 3, "noise_free": true}"#);
         assert!(c.is_noise_free());
         assert_eq!(c.seed, 3);
         assert_eq!(config("{}"), SensorConfig::default());
         assert_eq!(
-            config(r#"{"encoder": {"velocity": "zero_phase"}}"#).encoder.velocity,
+            config(r#"{"encoder": {"velocity": "zero_phase"}}"#)
+                .encoder
+                .velocity,
             VelocityMethod::ZeroPhase {
                 half_window_s: DEFAULT_ZERO_PHASE_HALF_WINDOW_S
             }
@@ -827,15 +832,14 @@ mod tests {
             }
         );
         assert_eq!(
-            config(r#"{"encoder": {"velocity": "tracking"}}"#).encoder.velocity,
+            config(r#"{"encoder": {"velocity": "tracking"}}"#)
+                .encoder
+                .velocity,
             VelocityMethod::Tracking
         );
         // Without a section: the defaults.
         let m = with_sensors("{}").expect("valid");
-        let bare = model::Model {
-            sensors: None,
-            ..m
-        };
+        let bare = model::Model { sensors: None, ..m };
         assert_eq!(
             SensorConfig::from_model(&bare).expect("defaults"),
             SensorConfig::default()

@@ -65,7 +65,10 @@ fn scenario_logs_keep_the_nominal_wind_and_the_damage_breaks_the_symmetry() {
     );
     assert!("hail".parse::<Scenario>().is_err());
     // Selectable by the model's rig section too; a bad value names the section and field.
-    assert_eq!(Scenario::from_model(&aerobat_model().unwrap()), Scenario::Nominal);
+    assert_eq!(
+        Scenario::from_model(&aerobat_model().unwrap()),
+        Scenario::Nominal
+    );
     let with = |name: &str| {
         observer::AEROBAT_JSON.replacen(
             "\"rig\": {",
@@ -78,7 +81,11 @@ fn scenario_logs_keep_the_nominal_wind_and_the_damage_breaks_the_symmetry() {
     let opts = sim::GenerateOptions::from_model(&model, "unused".into()).unwrap();
     assert_eq!(opts.scenario, Scenario::WING_MASS);
     let e = model::parse(&with("hail"), "aerobat.json").unwrap_err();
-    assert_eq!((e.location.as_str(), e.field.as_str()), ("rig", "scenario"), "{e}");
+    assert_eq!(
+        (e.location.as_str(), e.field.as_str()),
+        ("rig", "scenario"),
+        "{e}"
+    );
     assert!(e.line.is_some(), "{e}");
 }
 
