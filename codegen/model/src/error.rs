@@ -9,10 +9,11 @@ use std::fmt;
 pub struct ModelError {
     /// File the model came from (or `<memory>`); empty for a model already in memory.
     pub file: String,
-    /// Line (1-based) of a malformed or wrongly typed value, when the JSON reader knows it.
-    pub line: Option<usize>,
+    /// Line (1-based) of a malformed or wrongly typed value, when the JSON reader knows it
+    /// (`u32` keeps the error small; a longer file has no line number).
+    pub line: Option<u32>,
     /// Column (1-based) on that line.
-    pub column: Option<usize>,
+    pub column: Option<u32>,
     /// Where in the model: `body 'arm_L'`, `body 'arm_L' joint 'm_L'`, `coordinates`, `gait`,
     /// `aero`, … or empty.
     pub location: String,
@@ -99,9 +100,10 @@ fn translate(file: &str, text: &str, path: Vec<Segment>, inner: serde_json::Erro
     if let Some(stripped) = message.strip_suffix(&suffix) {
         message = stripped.to_string();
     }
+    let known = line > 0;
     let position = |e: ModelError| ModelError {
-        line: (line > 0).then_some(line),
-        column: (line > 0).then_some(column),
+        line: u32::try_from(line).ok().filter(|_| known),
+        column: u32::try_from(column).ok().filter(|_| known),
         ..e
     };
     if !inner.is_data() {

@@ -104,11 +104,11 @@ fn with(pointer: &str, value: Value) -> Value {
 }
 
 /// (1-based line, 1-based column) of byte offset `at` in `t`.
-fn line_col(t: &str, at: usize) -> (usize, usize) {
+fn line_col(t: &str, at: usize) -> (u32, u32) {
     let before = &t[..at];
     let line = before.matches('\n').count() + 1;
     let col = at - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-    (line, col)
+    (line as u32, col as u32)
 }
 
 #[test]
@@ -725,9 +725,9 @@ fn duplicate_keys_are_errors_with_line_and_column() {
         assert_eq!(e.line, Some(line), "{e}");
         let col = e.column.expect("column");
         assert!(
-            col >= key_col && col <= key_col + key.len() + 1,
+            col >= key_col && col <= key_col + key.len() as u32 + 1,
             "{e}: column {col}, the second key spans {key_col}..{}",
-            key_col + key.len()
+            key_col + key.len() as u32
         );
         assert!(
             e.to_string().starts_with(&format!("{FILE}:{line}:{col}: ")),
