@@ -230,16 +230,40 @@ pub fn quaternion_matrix(q: [f64; 4]) -> [[f64; 3]; 3] {
     ]
 }
 
-/// Reads and validates a model file.
+/// Largest model file (bytes): Aerobat's is 4 KB, and a 10,000-body tree fits.
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+/// Most bodies a model file may list (validation stays fast; the generator's own limit,
+/// `codegen::MAX_BODIES`, is lower).
+pub const MAX_FILE_BODIES: usize = 10_000;
+/// Most coordinates a model file may list.
+pub const MAX_FILE_COORDINATES: usize = 10_000;
+
+/// Reads and validates a model file (at most [`MAX_FILE_BYTES`]).
 pub fn load(path: &Path) -> Result<Model, ModelError> {
+    use std::io::Read;
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ModelError::at(&file, "", "", format!("cannot read file: {e}")))?;
+    let cannot =
+        |e: std::io::Error| ModelError::at(&file, "", "", format!("cannot read file: {e}"));
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .map_err(cannot)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(cannot)?;
     parse(&text, &file)
 }
 
-/// Parses and validates model JSON. `file` is used in error messages only.
+/// Parses and validates model JSON (at most [`MAX_FILE_BYTES`]). `file` is used in error
+/// messages only.
 pub fn parse(text: &str, file: &str) -> Result<Model, ModelError> {
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(ModelError::at(
+            file,
+            "",
+            "",
+            format!("larger than {MAX_FILE_BYTES} bytes (model::MAX_FILE_BYTES)"),
+        ));
+    }
     let mut de = serde_json::Deserializer::from_str(text);
     let file::Obj(raw): file::Obj<file::ModelFile> =
         serde_path_to_error::deserialize(&mut de).map_err(|e| error::from_serde(file, text, e))?;

@@ -10,9 +10,10 @@ use crate::file::{
     OriginFile,
 };
 use crate::{
-    Base, Body, IDENTITY, Joint, JointKind, Limits, Model, ModelError, is_safe_identifier,
-    quaternion_matrix, rpy_matrix,
+    Base, Body, IDENTITY, Joint, JointKind, Limits, MAX_FILE_BODIES, MAX_FILE_COORDINATES, Model,
+    ModelError, is_safe_identifier, quaternion_matrix, rpy_matrix,
 };
+use std::collections::{HashMap, HashSet};
 
 pub(crate) struct Validator<'a> {
     pub file: &'a str,
@@ -38,10 +39,31 @@ impl Validator<'_> {
             BaseFile::Floating => Base::Floating,
             BaseFile::Fixed => Base::Fixed,
         };
+        if f.coordinates.len() > MAX_FILE_COORDINATES {
+            return Err(self.err(
+                "",
+                "coordinates",
+                format!(
+                    "{} coordinates; a model file has at most {MAX_FILE_COORDINATES}",
+                    f.coordinates.len()
+                ),
+            ));
+        }
+        if f.bodies.len() > MAX_FILE_BODIES {
+            return Err(self.err(
+                "",
+                "bodies",
+                format!(
+                    "{} bodies; a model file has at most {MAX_FILE_BODIES}",
+                    f.bodies.len()
+                ),
+            ));
+        }
         let mut coordinates: Vec<String> = Vec::with_capacity(f.coordinates.len());
+        let mut seen = HashSet::new();
         for c in f.coordinates {
             self.check_identifier("coordinates", "coordinates", &c)?;
-            if coordinates.contains(&c) {
+            if !seen.insert(c.clone()) {
                 return Err(self.err(
                     "coordinates",
                     "coordinates",
@@ -329,16 +351,19 @@ impl Validator<'_> {
     }
 
     fn order(&self, raw: Vec<RawBody>) -> Result<Vec<Body>, ModelError> {
-        for (i, b) in raw.iter().enumerate() {
-            if raw[..i].iter().any(|o| o.body.name == b.body.name) {
+        let mut names = HashSet::new();
+        for b in &raw {
+            if !names.insert(b.body.name.as_str()) {
                 return Err(self.err(
                     &format!("body '{}'", b.body.name),
                     "name",
                     "duplicate body name",
                 ));
             }
+        }
+        for b in &raw {
             if let Some(p) = &b.parent
-                && !raw.iter().any(|o| &o.body.name == p)
+                && !names.contains(p.as_str())
             {
                 return Err(self.err(
                     &format!("body '{}'", b.body.name),
@@ -347,20 +372,24 @@ impl Validator<'_> {
                 ));
             }
         }
-        // Topological order from the root; whatever is left over is on a cycle.
+        // Topological order from the root, in passes over the file order (a file already in
+        // topological order keeps its order); whatever is left over is on a cycle.
         let mut out: Vec<Body> = Vec::with_capacity(raw.len());
+        let mut index: HashMap<&str, usize> = HashMap::new();
         let mut placed = vec![false; raw.len()];
         placed[0] = true;
         out.push(raw[0].body.clone());
+        index.insert(raw[0].body.name.as_str(), 0);
         loop {
             let mut progress = false;
             for (i, b) in raw.iter().enumerate() {
                 if placed[i] {
                     continue;
                 }
-                if let Some(p) = out.iter().position(|o| Some(&o.name) == b.parent.as_ref()) {
+                if let Some(&p) = b.parent.as_deref().and_then(|p| index.get(p)) {
                     let mut body = b.body.clone();
                     body.parent = Some(p);
+                    index.insert(b.body.name.as_str(), out.len());
                     out.push(body);
                     placed[i] = true;
                     progress = true;

@@ -1264,3 +1264,39 @@ fn error_display_is_file_line_col_then_place_field_message() {
     };
     assert_eq!(e.to_string(), "f.json: must be positive");
 }
+
+#[test]
+fn bodies_are_put_in_topological_order_and_sizes_are_bounded() {
+    // A child listed before its parent moves after it; the rest keeps the file order.
+    let mut v = base();
+    let bodies = v["bodies"].as_array_mut().expect("bodies");
+    bodies.swap(1, 2); // l2 (child of l1) now comes before l1
+    let m = parse(&text(&v), FILE).expect("valid");
+    let names: Vec<&str> = m.bodies.iter().map(|b| b.name.as_str()).collect();
+    assert_eq!(names, ["root", "l1", "l2", "slider", "tip"]);
+    assert_eq!(names[0], "root");
+    let pos = |n: &str| names.iter().position(|x| *x == n).expect("body");
+    for b in &m.bodies[1..] {
+        let p = b.parent.expect("parent");
+        assert!(p < pos(&b.name), "{} before its parent", b.name);
+    }
+    assert_eq!(m.bodies[pos("l2")].parent, Some(pos("l1")));
+    // Bounds on what a file may list.
+    let mut v = base();
+    let extra: Vec<Value> = (0..model::MAX_FILE_BODIES)
+        .map(|i| json!({"name": format!("x{i}"), "parent": "root", "mass": 1, "com": [0, 0, 0], "inertia": [1, 1, 1]}))
+        .collect();
+    v["bodies"].as_array_mut().expect("bodies").extend(extra);
+    let e = reject_text(&v.to_string());
+    assert_eq!(e.field, "bodies", "{e}");
+    assert!(e.message.contains("at most 10000"), "{e}");
+    let names: Vec<String> = (0..=model::MAX_FILE_COORDINATES)
+        .map(|i| format!("c{i}"))
+        .collect();
+    let e = reject_text(&with("/coordinates", json!(names)).to_string());
+    assert_eq!(e.field, "coordinates", "{e}");
+    assert!(e.message.contains("at most 10000"), "{e}");
+    let huge = " ".repeat(model::MAX_FILE_BYTES as usize + 1);
+    let e = reject_text(&huge);
+    assert!(e.message.contains("MAX_FILE_BYTES"), "{e}");
+}

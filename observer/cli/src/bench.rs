@@ -387,7 +387,7 @@ fn simulate_timing(model: &Model) -> Result<Timing, String> {
         seconds: 10.0,
         ..SimOptions::default()
     };
-    let gait = SineGait::from_model(model, cond.freq_hz)?;
+    let gait = SineGait::from_model(model, cond.freq_hz).map_err(|e| e.to_string())?;
     let mut sim =
         Simulator::<generated::aerobat::Model, 8, 14>::new(model).map_err(|e| e.to_string())?;
     let mut runs = Vec::with_capacity(SIMULATE_RUNS);

@@ -28,7 +28,7 @@
 //! }
 //! ```
 
-use model::{Model, ModelError};
+use model::Model;
 use nalgebra::DVector;
 use std::f64::consts::{PI, TAU};
 
@@ -47,7 +47,7 @@ impl Gait {
     /// The gait of the model's `gait` section (validated when the model was parsed: every
     /// coordinate covered, `same_as` resolved, the stroke coordinate moving). An error names
     /// the model when it has no such section.
-    pub fn from_model(model: &Model) -> Result<Gait, ModelError> {
+    pub fn from_model(model: &Model) -> Result<Gait, crate::Error> {
         let section = model
             .gait
             .as_ref()
@@ -309,7 +309,9 @@ mod tests {
         let mut v: serde_json::Value = serde_json::from_str(text).expect("json");
         v.as_object_mut().expect("object").remove("gait");
         let m = model::parse(&v.to_string(), "m.json").expect("no gait section is valid");
-        let e = Gait::from_model(&m).expect_err("no gait");
-        assert_eq!(e.field, "gait");
+        match Gait::from_model(&m) {
+            Err(crate::Error::Model(e)) => assert_eq!(e.field, "gait", "{e}"),
+            other => panic!("expected a missing-section error, got {other:?}"),
+        }
     }
 }

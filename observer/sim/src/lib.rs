@@ -157,17 +157,12 @@ pub struct SineGait {
 }
 
 impl SineGait {
-    /// The model's `gait` section at `freq_hz`; errors name the field.
-    pub fn from_model(model: &Model, freq_hz: f64) -> Result<Self, String> {
-        let gait = Gait::from_model(model).map_err(|e| e.to_string())?;
-        if gait.len() != model.nj() {
-            return Err(format!(
-                "gait: {} angles for {} coordinates",
-                gait.len(),
-                model.nj()
-            ));
-        }
-        Ok(SineGait { gait, freq_hz })
+    /// The model's `gait` section at `freq_hz`; an error names the model when it has no gait.
+    pub fn from_model(model: &Model, freq_hz: f64) -> Result<Self, Error> {
+        Ok(SineGait {
+            gait: Gait::from_model(model)?,
+            freq_hz,
+        })
     }
 }
 
