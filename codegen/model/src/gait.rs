@@ -50,6 +50,7 @@ pub struct Term {
 
 impl Term {
     /// The sine-form phase: cos(x) = sin(x + π/2).
+    #[inline]
     pub fn sin_phase(&self) -> f64 {
         match self.form {
             Form::Sin => self.phase,
@@ -58,6 +59,7 @@ impl Term {
     }
 
     /// (θ, dθ/dφ, d²θ/dφ²) at crank phase `phi`.
+    #[inline]
     pub fn eval_phase(&self, phi: f64) -> (f64, f64, f64) {
         let (s, c) = (phi + self.sin_phase()).sin_cos();
         let a = self.amplitude;
