@@ -1300,3 +1300,28 @@ fn bodies_are_put_in_topological_order_and_sizes_are_bounded() {
     let e = reject_text(&huge);
     assert!(e.message.contains("MAX_FILE_BYTES"), "{e}");
 }
+
+#[test]
+fn null_is_the_same_as_absent_for_optional_fields() {
+    let mut v = base();
+    v["bodies"][1]["joints"][0]["limits"] = Value::Null;
+    v["bodies"][2]["joints"][0]["type"] = Value::Null;
+    v["bodies"][0]["parent"] = Value::Null;
+    v["sensors"] = Value::Null;
+    v["rig"]["scenario"] = Value::Null;
+    let m = parse(&text(&v), FILE).expect("valid");
+    assert_eq!(m.bodies[1].joints[0].limits, None);
+    assert_eq!(m.bodies[2].joints[0].kind, JointKind::Revolute);
+    assert_eq!(m.sensors, None);
+    assert_eq!(m.rig.expect("rig").scenario, None);
+    // A required field cannot be null.
+    let mut v = base();
+    v["bodies"][1]["mass"] = Value::Null;
+    let e = reject_text(&text(&v));
+    assert_eq!(
+        (e.location.as_str(), e.field.as_str()),
+        ("body 'l1'", "mass"),
+        "{e}"
+    );
+    assert!(e.message.contains("must be a number, got null"), "{e}");
+}
