@@ -47,6 +47,9 @@ fn run() -> Result<(), String> {
         .collect();
     files.sort();
     let mut names: Vec<(String, PathBuf)> = Vec::new();
+    // (name, nj, nv) of the floating models, and whether each has the sections the rig
+    // pipeline (simulator, observer, regression) reads.
+    let mut floating: Vec<(String, usize, usize, bool)> = Vec::new();
     for path in &files {
         println!("cargo:rerun-if-changed={}", path.display());
         let text = std::fs::read_to_string(path)
@@ -78,6 +81,14 @@ fn run() -> Result<(), String> {
         // The exact file the code was compiled from, so that run-time readers of the
         // description (simulator, reference, bench) cannot drift from the compiled dynamics.
         write_if_changed(&out.join(format!("{}.model.json", model.name)), &text)?;
+        write_if_changed(
+            &out.join(format!("{}.fingerprint.txt", model.name)),
+            &model.dynamics_fingerprint(),
+        )?;
+        if model.base == codegen::model::Base::Floating {
+            let pipeline = ["gait", "aero"].iter().all(|s| model.extra.contains_key(*s));
+            floating.push((model.name.clone(), model.nj(), model.nv(), pipeline));
+        }
         names.push((model.name.clone(), path.clone()));
     }
     let mut reg =
@@ -85,7 +96,7 @@ fn run() -> Result<(), String> {
     for (n, path) in &names {
         let _ = writeln!(
             reg,
-            "/// Compiled dynamics of model `{n}` (from `models/{}`).\n#[allow(clippy::all, clippy::pedantic, unused, non_snake_case, missing_docs)]\npub mod {n} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{n}.rs\"));\n    /// The generator's report (operation counts, check residuals, cross-check) as JSON.\n    pub const REPORT_JSON: &str = include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.report.json\"));\n    /// The model file this module was compiled from, byte for byte.\n    pub const MODEL_JSON: &str = include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.model.json\"));\n}}",
+            "/// Compiled dynamics of model `{n}` (from `models/{}`).\n#[allow(clippy::all, clippy::pedantic, unused, non_snake_case, missing_docs)]\npub mod {n} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{n}.rs\"));\n    /// The generator's report (operation counts, check residuals, cross-check) as JSON.\n    pub const REPORT_JSON: &str = include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.report.json\"));\n    /// The model file this module was compiled from, byte for byte.\n    pub const MODEL_JSON: &str = include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.model.json\"));\n    /// `Model::dynamics_fingerprint()` of that file, computed at build time: a file with the\n    /// same fingerprint has these exact dynamics.\n    pub const FINGERPRINT: &str = include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.fingerprint.txt\"));\n}}",
             path.file_name()
                 .map(|f| f.to_string_lossy().into_owned())
                 .unwrap_or_default()
@@ -115,6 +126,47 @@ fn run() -> Result<(), String> {
         reg,
         "/// Expands `$callback! {{ NAME ... }}` with the module name of every compiled model.\n#[macro_export]\nmacro_rules! for_each_model {{\n    ($callback:ident) => {{ $callback! {{ {} }} }};\n}}",
         idents.join(" ")
+    );
+    let fps: Vec<String> = names
+        .iter()
+        .map(|(n, _)| format!("(\"{n}\", {n}::FINGERPRINT)"))
+        .collect();
+    let _ = writeln!(
+        reg,
+        "static FINGERPRINTS: [(&str, &str); {}] = [{}];",
+        fps.len(),
+        fps.join(", ")
+    );
+    // Typed, monomorphized code over the floating models: `(NAME, NJ, NV)` per model, so that a
+    // caller matches a run-time name once and calls its generic code with the module's types.
+    let tuples = |pipeline_only: bool| -> String {
+        floating
+            .iter()
+            .filter(|f| f.3 || !pipeline_only)
+            .map(|(n, nj, nv, _)| format!("({n}, {nj}, {nv})"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = writeln!(
+        reg,
+        "/// Expands `$callback! {{ (NAME, NJ, NV) ... }}` over every compiled floating-base model.\n#[macro_export]\nmacro_rules! for_each_floating_model {{\n    ($callback:ident) => {{ $callback! {{ {} }} }};\n}}",
+        tuples(false)
+    );
+    let _ = writeln!(
+        reg,
+        "/// Expands `$callback! {{ (NAME, NJ, NV) ... }}` over the compiled floating-base models with\n/// `gait` and `aero` sections: the models the rig pipeline (generate, observe, train, predict,\n/// reproduce) can run. Only these are instantiated there, to bound compile time.\n#[macro_export]\nmacro_rules! for_each_pipeline_model {{\n    ($callback:ident) => {{ $callback! {{ {} }} }};\n}}",
+        tuples(true)
+    );
+    let pipeline: Vec<String> = floating
+        .iter()
+        .filter(|f| f.3)
+        .map(|f| format!("\"{}\"", f.0))
+        .collect();
+    let _ = writeln!(
+        reg,
+        "static PIPELINE_MODELS: [&str; {}] = [{}];",
+        pipeline.len(),
+        pipeline.join(", ")
     );
     write_if_changed(&out.join("models.rs"), &reg)
 }

@@ -131,6 +131,31 @@ pub fn model_file(name: &str) -> Option<&'static str> {
         .map(|(_, t)| *t)
 }
 
+/// `Model::dynamics_fingerprint()` of compiled model `name`, computed at build time (also
+/// `generated::NAME::FINGERPRINT`).
+pub fn fingerprint(name: &str) -> Option<&'static str> {
+    FINGERPRINTS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, f)| *f)
+}
+
+/// The compiled model whose dynamics have this fingerprint (the first in file-name order if
+/// two files describe the same dynamics).
+pub fn model_with_fingerprint(fingerprint: &str) -> Option<&'static ModelEntry> {
+    let name = FINGERPRINTS
+        .iter()
+        .find(|(_, f)| *f == fingerprint)
+        .map(|(n, _)| *n)?;
+    model(name)
+}
+
+/// Names of the compiled models the rig pipeline can run (floating base, `gait` and `aero`
+/// sections), the list of [`for_each_pipeline_model!`].
+pub fn pipeline_models() -> &'static [&'static str] {
+    &PIPELINE_MODELS
+}
+
 /// `(sin x, cos x)`, inlined into the generated code.
 ///
 /// For |x| < 1e5 (every joint angle in practice): Cody–Waite reduction by π/2 and the

@@ -237,10 +237,78 @@ impl Estimate {
     }
 }
 
-/// Runs the observer over a log of the Aerobat (the compiled `generated::aerobat` model).
-pub fn estimate_log(log: &Log, mode: Mode, opts: &Options) -> Result<Estimate, Error> {
-    let model = crate::aerobat_model()?;
-    estimate_log_with::<generated::aerobat::Model, 8, 14>(&model, log, mode, opts)
+/// Runs the observer over a log of `model`, with the compiled dynamics whose fingerprint is
+/// `model`'s ([`crate::models::pipeline_model`]): a description with other dynamics than every
+/// compiled model is refused, never run with another model's code.
+pub fn estimate_log(
+    model: &Model,
+    log: &Log,
+    mode: Mode,
+    opts: &Options,
+) -> Result<Estimate, Error> {
+    let name = crate::models::pipeline_model(model)?;
+    macro_rules! dispatch {
+        ($(($m:ident, $nj:literal, $nv:literal))*) => {
+            match name {
+                $(stringify!($m) => {
+                    estimate_log_with::<generated::$m::Model, $nj, $nv>(model, log, mode, opts)
+                })*
+                other => Err(format!("model '{other}' is not compiled for the pipeline").into()),
+            }
+        };
+    }
+    generated::for_each_pipeline_model!(dispatch)
+}
+
+/// The rule of the known-input modes (load cell, joints), checked on a log's column names:
+/// the log's joint columns (`q_*`, `qd_*`, `tau_*`) must name exactly the model's
+/// coordinates. A log of another robot, or with renamed joints, would otherwise feed its
+/// torques to the wrong coordinates or leave some out. The error names the missing and the
+/// extra columns. The free-flight mode reads only the model's columns and ignores the rest.
+pub fn check_joint_columns(model: &Model, columns: &[String], mode: Mode) -> Result<(), Error> {
+    if mode == Mode::Free {
+        return Ok(());
+    }
+    let mut missing = Vec::new();
+    let mut extra = Vec::new();
+    for (prefix, column) in [
+        ("q_", q_column as fn(&str) -> String),
+        ("qd_", qd_column),
+        ("tau_", tau_column),
+    ] {
+        for c in &model.coordinates {
+            let name = column(c);
+            if !columns.contains(&name) {
+                missing.push(name);
+            }
+        }
+        for c in columns {
+            if let Some(coord) = c.strip_prefix(prefix)
+                && !model.coordinates.iter().any(|m| m == coord)
+            {
+                extra.push(c.clone());
+            }
+        }
+    }
+    if missing.is_empty() && extra.is_empty() {
+        return Ok(());
+    }
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    Err(Error::Invalid(format!(
+        "--mode {}: the log's joint columns do not match the coordinates of model '{}' ({}): \
+         missing {}; extra {}",
+        mode.name(),
+        model.name,
+        model.coordinates.join(", "),
+        list(&missing),
+        list(&extra)
+    )))
 }
 
 /// One side for the Joints mode: the coordinates of its chain and its plates.
@@ -588,6 +656,17 @@ where
         )
         .into());
     }
+    if mode == Mode::Joints && model.has_prismatic_joints() {
+        // The centre-of-pressure fit maps a force to joint torques as axis × lever, which
+        // holds for revolute joints only.
+        return Err(format!(
+            "--mode joints: model '{}' has a prismatic joint, and the joints-only fit handles \
+             revolute joints only; use --mode loadcell or free",
+            model.name
+        )
+        .into());
+    }
+    check_joint_columns(model, log.columns(), mode)?;
     let col = |name: &str| -> Result<&[f64], LogError> { log.require(name) };
     let base_names = [
         "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "px", "py", "pz", "wx",

@@ -4,6 +4,7 @@
 //! - [`estimate`]: its three modes over a whole log (free flight, load cell, joints only);
 //! - [`filters`]: the offline velocity filter the modes apply to logged angles;
 //! - [`log`]: the CSV log format, its reader and writer;
+//! - [`models`]: which compiled dynamics run a model description (by fingerprint);
 //! - [`output`]: the one atomic file writer, and the refusal to overwrite an input;
 //! - [`progress`]: the small trait through which libraries report progress.
 //!
@@ -15,6 +16,7 @@
 pub mod estimate;
 pub mod filters;
 pub mod log;
+pub mod models;
 pub mod momentum;
 pub mod output;
 pub mod progress;

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use serde::Deserialize;
 
 use super::Error;
-use super::features::{FeatureSet, Features, features_from_log};
+use super::features::{FeatureSet, Features, features_from_columns};
 use observer::log::Log;
 
 /// Which samples of a log enter the training set.
@@ -45,6 +45,8 @@ impl Sampling {
 pub struct Dataset {
     /// Feature set of `x`.
     pub features: FeatureSet,
+    /// Input names of `x` (log columns; [`crate::features::input_names`]).
+    pub inputs: Vec<String>,
     /// Feature rows, `len × features.len()`, row-major.
     pub x: Vec<f64>,
     /// Target forces (N), `len × 3`, row-major.
@@ -54,10 +56,12 @@ pub struct Dataset {
 }
 
 impl Dataset {
-    /// An empty dataset.
-    pub fn new(features: FeatureSet) -> Self {
+    /// An empty dataset of feature set `features` with input names `inputs`
+    /// ([`crate::features::input_names`]).
+    pub fn new(features: FeatureSet, inputs: Vec<String>) -> Self {
         Dataset {
             features,
+            inputs,
             x: Vec::new(),
             y: Vec::new(),
             condition: Vec::new(),
@@ -141,7 +145,7 @@ impl Dataset {
         target: &[[f64; 3]],
         sampling: &Sampling,
     ) -> Result<usize, Error> {
-        let feats = features_from_log(log, self.features)?;
+        let feats = features_from_columns(log, self.features, &self.inputs)?;
         let t = log
             .require("t")
             .map_err(|e| Error::new(format!("dataset: {e}")))?;
@@ -150,7 +154,7 @@ impl Dataset {
 
     /// Appends all rows of `other` (same feature set).
     pub fn extend(&mut self, other: &Dataset) -> Result<(), Error> {
-        if other.features != self.features {
+        if other.features != self.features || other.inputs != self.inputs {
             return Err(Error::new("datasets of different feature sets"));
         }
         self.x.extend_from_slice(&other.x);
@@ -161,7 +165,7 @@ impl Dataset {
 
     /// The rows whose condition is in `conditions`.
     pub fn subset(&self, conditions: &[usize]) -> Dataset {
-        let mut out = Dataset::new(self.features);
+        let mut out = Dataset::new(self.features, self.inputs.clone());
         let n = self.n_inputs();
         for (i, c) in self.condition.iter().enumerate() {
             if conditions.contains(c) {
@@ -205,6 +209,7 @@ pub fn build_dataset<F>(
     dir: &Path,
     entries: &[ManifestEntry],
     features: FeatureSet,
+    inputs: &[String],
     sampling: &Sampling,
     target: F,
 ) -> Result<Dataset, Error>
@@ -218,13 +223,13 @@ where
             let log = Log::read(&path).map_err(|e| Error::new(e.to_string()))?;
             let y =
                 target(&log).map_err(|e| Error::new(format!("{}: target: {e}", path.display())))?;
-            let mut part = Dataset::new(features);
+            let mut part = Dataset::new(features, inputs.to_vec());
             part.add_log(entry.id, &log, &y, sampling)
                 .map_err(|e| Error::new(format!("{}: {e}", path.display())))?;
             Ok(part)
         })
         .collect();
-    let mut out = Dataset::new(features);
+    let mut out = Dataset::new(features, inputs.to_vec());
     for p in parts {
         out.extend(&p?)?;
     }

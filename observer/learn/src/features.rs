@@ -7,6 +7,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use super::Error;
+use model::Model;
 use observer::log::Log;
 
 /// Which inputs the network sees.
@@ -42,8 +43,10 @@ impl FeatureSet {
         }
     }
 
-    /// Names of the inputs, in network order. `paper` names are log columns; the `phase`
-    /// set's first four are derived from `t` and `freq_hz`.
+    /// Names of the inputs, in network order, for a model whose stroke coordinates are
+    /// Aerobat's `p_L` and `p_R` (the default model); [`input_names`] gives them for any model.
+    /// `paper` names are log columns; the `phase` set's first four are derived from `t` and
+    /// `freq_hz`.
     pub fn inputs(self) -> &'static [&'static str] {
         match self {
             FeatureSet::Paper => &PAPER,
@@ -61,7 +64,7 @@ impl FeatureSet {
         false
     }
 
-    /// Log columns the set reads.
+    /// Log columns the set reads, for the default model (see [`FeatureSet::inputs`]).
     pub fn required_columns(self) -> &'static [&'static str] {
         match self {
             FeatureSet::Paper => &PAPER,
@@ -141,8 +144,103 @@ pub fn feature_row(
     }
 }
 
-/// The features of every sample of `log`. Fails naming the missing column.
-pub fn features_from_log(log: &Log, set: FeatureSet) -> Result<Features, Error> {
+/// The two stroke coordinates (left, right) of a model: the paper's plunge angles, read
+/// from the model description. The left one is the gait's stroke coordinate
+/// (`gait.stroke_coordinate`, which defines the downstroke); the right one is the coordinate
+/// at the same place in the other wing's chain (the wings found as the observer's joints-only
+/// fit finds them: every aero-carrying body with no aero-carrying descendant). For Aerobat
+/// these are `p_L` and `p_R`.
+pub fn stroke_coordinates(model: &Model) -> Result<[String; 2], Error> {
+    let fail = |why: String| {
+        Error::new(format!(
+            "features 'paper' of model '{}': {why}; use --features phase",
+            model.name
+        ))
+    };
+    let gait = sim::gait::Gait::from_model(model).map_err(|e| fail(e.to_string()))?;
+    let stroke = gait.stroke_coordinate();
+    let layout = observer::estimate::CopFit::new(model)
+        .map_err(|e| fail(e.to_string()))?
+        .side_layout();
+    if layout.len() != 2 {
+        return Err(fail(format!(
+            "the paper's features need two wings, the model has {}",
+            layout.len()
+        )));
+    }
+    let (side, place) = layout
+        .iter()
+        .enumerate()
+        .find_map(|(s, (coords, _))| coords.iter().position(|&c| c == stroke).map(|p| (s, p)))
+        .ok_or_else(|| {
+            fail(format!(
+                "the stroke coordinate '{}' moves no wing",
+                model.coordinates[stroke]
+            ))
+        })?;
+    let other = layout[1 - side].0.get(place).copied().ok_or_else(|| {
+        fail("the two wings have different numbers of coordinates".to_string())
+    })?;
+    let (l, r) = if side == 0 {
+        (stroke, other)
+    } else {
+        (other, stroke)
+    };
+    Ok([model.coordinates[l].clone(), model.coordinates[r].clone()])
+}
+
+/// Names of the inputs of `set` for `model`, in network order (see [`FeatureSet::inputs`]):
+/// the `paper` set's first two are the `q_` columns of its [`stroke_coordinates`].
+pub fn input_names(set: FeatureSet, model: &Model) -> Result<Vec<String>, Error> {
+    let mut names: Vec<String> = set.inputs().iter().map(|s| s.to_string()).collect();
+    if set == FeatureSet::Paper {
+        let [l, r] = stroke_coordinates(model)?;
+        names[0] = observer::log::q_column(&l);
+        names[1] = observer::log::q_column(&r);
+    }
+    Ok(names)
+}
+
+/// Checks input names against their set: the `phase` set's are fixed; the `paper` set's are
+/// two `q_` columns and the three conditions.
+pub fn check_inputs(set: FeatureSet, inputs: &[String]) -> Result<(), Error> {
+    let expected = set.inputs();
+    let ok = inputs.len() == expected.len()
+        && inputs.iter().zip(expected).enumerate().all(|(i, (a, b))| {
+            if set == FeatureSet::Paper && i < 2 {
+                a.strip_prefix("q_").is_some_and(|c| !c.is_empty())
+            } else {
+                a == b
+            }
+        });
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::new(format!(
+            "inputs {inputs:?} do not fit feature set '{set}' (expected {})",
+            if set == FeatureSet::Paper {
+                "[q_LEFT, q_RIGHT, freq_hz, pitch_deg, wind_mps]".to_string()
+            } else {
+                format!("{expected:?}")
+            }
+        )))
+    }
+}
+
+/// The features of every sample of `log` for `model` ([`input_names`]). Fails naming the
+/// missing column.
+pub fn features_from_log(log: &Log, set: FeatureSet, model: &Model) -> Result<Features, Error> {
+    features_from_columns(log, set, &input_names(set, model)?)
+}
+
+/// The features of every sample of `log`, with the input names `inputs` ([`check_inputs`]):
+/// a trained network's own ([`crate::Trained::inputs`]). Fails naming the missing column.
+pub fn features_from_columns(
+    log: &Log,
+    set: FeatureSet,
+    inputs: &[String],
+) -> Result<Features, Error> {
+    check_inputs(set, inputs)?;
     let col = |name: &str| {
         log.require(name)
             .map_err(|e| Error::new(format!("features '{set}': {e}")))
@@ -154,7 +252,7 @@ pub fn features_from_log(log: &Log, set: FeatureSet) -> Result<Features, Error> 
     let mut data = vec![0.0; n * set.len()];
     match set {
         FeatureSet::Paper => {
-            let (l, r) = (col("q_p_L")?, col("q_p_R")?);
+            let (l, r) = (col(&inputs[0])?, col(&inputs[1])?);
             for (i, out) in data.chunks_exact_mut(set.len()).enumerate() {
                 feature_row(set, (l[i], r[i]), 0.0, f[i], pitch[i], wind[i], out);
             }

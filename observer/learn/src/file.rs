@@ -55,12 +55,7 @@ impl Trained {
             format: FORMAT.into(),
             version: VERSION,
             feature_set: self.features,
-            inputs: self
-                .features
-                .inputs()
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            inputs: self.inputs.clone(),
             outputs: OUTPUTS.iter().map(|s| s.to_string()).collect(),
             activation: "silu".into(),
             layers: m.sizes().to_vec(),
@@ -103,14 +98,8 @@ impl Trained {
             .parse()
             .map_err(|e: Error| Error::new(format!("{source}: field 'feature_set': {e}")))?;
         let f: ModelFile = serde_json::from_str(text).map_err(at)?;
-        let expected: Vec<&str> = set.inputs().to_vec();
-        if f.inputs != expected {
-            return Err(Error::new(format!(
-                "{source}: feature set '{set}' mismatch: the file lists inputs {:?}, this build's \
-                 '{set}' set is {:?}",
-                f.inputs, expected
-            )));
-        }
+        super::features::check_inputs(set, &f.inputs)
+            .map_err(|e| Error::new(format!("{source}: field 'inputs': {e}")))?;
         if f.outputs != OUTPUTS {
             return Err(Error::new(format!(
                 "{source}: field 'outputs' is {:?}, expected {:?}",
@@ -155,7 +144,7 @@ impl Trained {
                 f.training.config.features
             )));
         }
-        Trained::from_parts(set, mlp, f.input_norm, f.output_norm, f.training)
+        Trained::from_parts(set, f.inputs, mlp, f.input_norm, f.output_norm, f.training)
             .map_err(|e| Error::new(format!("{source}: {e}")))
     }
 

@@ -676,19 +676,19 @@ pub fn train_hybrid(
     })
 }
 
-/// The hybrid's inputs of a log of the Aerobat, from a Joints-mode estimate of that log
+/// The hybrid's inputs of a log of `model`, from a Joints-mode estimate of that log
 /// (`joints`, which carries the residual) run with `opts`: the velocities are the ones that
 /// estimate used (re-estimated zero-phase or the log's), the plate directions come from the
 /// nominal model's kinematics at the logged configuration.
 pub fn inputs_from_estimate(
+    model: &model::Model,
     log: &observer::log::Log,
     joints: &observer::estimate::Estimate,
     opts: &observer::estimate::Options,
 ) -> Result<HybridInputs, Error> {
     use observer::estimate::Velocity;
     use observer::log::{q_column, qd_column};
-    let model = sim::aerobat_model()?;
-    let mut cop = observer::estimate::CopFit::new(&model)?;
+    let mut cop = observer::estimate::CopFit::new(model)?;
     let layout = cop.side_layout();
     let joints_per_side = layout.first().map_or(0, |s| s.0.len());
     let plates = layout.first().map_or(0, |s| s.1.len());
@@ -733,7 +733,7 @@ pub fn inputs_from_estimate(
     .iter()
     .map(|c| log.require(c))
     .collect::<Result<_, _>>()?;
-    let kin = sim::kinematics::Kinematics::new(&model);
+    let kin = sim::kinematics::Kinematics::new(model);
     let mut frames = kin.frames();
     let sides = layout.len();
     let mut out = HybridInputs {
@@ -784,10 +784,12 @@ pub fn inputs_from_estimate(
 /// Runs the Joints-mode observer over `log` with `opts` and returns its estimate and the
 /// hybrid's inputs.
 pub fn inputs_from_log(
+    model: &model::Model,
     log: &observer::log::Log,
     opts: &observer::estimate::Options,
 ) -> Result<(observer::estimate::Estimate, HybridInputs), Error> {
-    let est = observer::estimate::estimate_log(log, observer::estimate::Mode::Joints, opts)?;
-    let inputs = inputs_from_estimate(log, &est, opts)?;
+    let est =
+        observer::estimate::estimate_log(model, log, observer::estimate::Mode::Joints, opts)?;
+    let inputs = inputs_from_estimate(model, log, &est, opts)?;
     Ok((est, inputs))
 }

@@ -35,7 +35,10 @@ use serde::{Deserialize, Serialize};
 pub use dataset::{
     Dataset, ManifestEntry, Sampling, build_dataset, log_path, read_manifest, truth_target,
 };
-pub use features::{FeatureSet, Features, feature_row, features_from_log};
+pub use features::{
+    FeatureSet, Features, feature_row, features_from_columns, features_from_log, input_names,
+    stroke_coordinates,
+};
 pub use mlp::Mlp;
 pub use norm::Normalization;
 pub use split::split_conditions;
@@ -271,6 +274,9 @@ impl Scratch {
 pub struct Trained {
     /// Input feature set.
     pub features: FeatureSet,
+    /// Input names, in network order ([`features::input_names`] of the model it was
+    /// trained for): the log columns `predict` reads.
+    pub inputs: Vec<String>,
     /// The network (on normalized inputs and outputs).
     pub mlp: Mlp,
     /// Input normalization (training-set statistics).
@@ -285,6 +291,7 @@ pub struct Trained {
 impl PartialEq for Trained {
     fn eq(&self, o: &Self) -> bool {
         self.features == o.features
+            && self.inputs == o.inputs
             && self.mlp == o.mlp
             && self.input_norm == o.input_norm
             && self.output_norm == o.output_norm
@@ -311,12 +318,14 @@ impl Trained {
             loss_history: vec![],
             seconds: 0.0,
         };
-        Trained::from_parts(set, mlp, norm(set.len()), norm(OUTPUTS.len()), info)
+        let inputs = set.inputs().iter().map(|s| s.to_string()).collect();
+        Trained::from_parts(set, inputs, mlp, norm(set.len()), norm(OUTPUTS.len()), info)
     }
 
     /// Assembles a model; checks that the parts fit together.
     pub fn from_parts(
         features: FeatureSet,
+        inputs: Vec<String>,
         mlp: Mlp,
         input_norm: Normalization,
         output_norm: Normalization,
@@ -329,6 +338,7 @@ impl Trained {
                 mlp.n_inputs()
             )));
         }
+        features::check_inputs(features, &inputs)?;
         if mlp.n_outputs() != OUTPUTS.len() {
             return Err(Error::new(format!(
                 "the network has {} outputs, expected 3 (fx, fy, fz)",
@@ -349,6 +359,7 @@ impl Trained {
         let scratch = Scratch::new(&mlp);
         Ok(Trained {
             features,
+            inputs,
             mlp,
             input_norm,
             output_norm,
@@ -399,7 +410,13 @@ impl Trained {
 
     /// Forces (N) for every sample of a log.
     pub fn predict_log(&self, log: &observer::log::Log) -> Result<Vec<[f64; 3]>, Error> {
-        self.predict_batch(&features_from_log(log, self.features)?)
+        self.predict_batch(&self.features_of(log)?)
+    }
+
+    /// The features of every sample of `log`, read from the columns this network was
+    /// trained on ([`Trained::inputs`]).
+    pub fn features_of(&self, log: &observer::log::Log) -> Result<Features, Error> {
+        features_from_columns(log, self.features, &self.inputs)
     }
 }
 
@@ -533,7 +550,14 @@ pub fn train(
         loss_history: history,
         seconds: start.elapsed().as_secs_f64(),
     };
-    Trained::from_parts(cfg.features, net, input_norm, output_norm, info)
+    Trained::from_parts(
+        cfg.features,
+        data.inputs.clone(),
+        net,
+        input_norm,
+        output_norm,
+        info,
+    )
 }
 
 /// Per-axis error accumulator: RMSE and NRMSE (RMSE over the RMS of the reference).
@@ -691,9 +715,16 @@ pub fn evaluate(
 /// The inertia-compensated load-cell measurement of the aerodynamic force (the momentum
 /// observer in load-cell mode, observer/doc/DESIGN.md §5): the training target of the CLI and the report.
 pub fn load_cell_target(
+    model: &model::Model,
     opts: observer::estimate::Options,
-) -> impl Fn(&observer::log::Log) -> Result<Vec<[f64; 3]>, Error> + Sync {
+) -> impl Fn(&observer::log::Log) -> Result<Vec<[f64; 3]>, Error> + Sync + '_ {
     move |log| {
-        Ok(observer::estimate::estimate_log(log, observer::estimate::Mode::LoadCell, &opts)?.force)
+        Ok(observer::estimate::estimate_log(
+            model,
+            log,
+            observer::estimate::Mode::LoadCell,
+            &opts,
+        )?
+        .force)
     }
 }

@@ -593,13 +593,25 @@ fn remove_stale_logs(dir: &Path, keep: usize) -> Result<(), Error> {
     Ok(())
 }
 
-/// [`generate_grid_with`] for the Aerobat's compiled dynamics (`generated::aerobat`); `model`
-/// must be the Aerobat model (e.g. [`aerobat_model`], or a file with the same dynamics and
-/// other `gait`/`aero`/`rig`/`sensors` sections).
+/// [`generate_grid_with`] with the compiled dynamics of `model`
+/// ([`observer::models::pipeline_model`]: the compiled module whose fingerprint is the
+/// model's; its `gait`/`aero`/`rig`/`sensors` sections are the model's own). A description
+/// whose dynamics no compiled model has is refused.
 pub fn generate_grid(
     model: &Model,
     opts: &GenerateOptions,
     progress: &dyn Progress,
 ) -> Result<Manifest, Error> {
-    generate_grid_with::<generated::aerobat::Model, 8, 14>(model, opts, progress)
+    let name = observer::models::pipeline_model(model)?;
+    macro_rules! dispatch {
+        ($(($m:ident, $nj:literal, $nv:literal))*) => {
+            match name {
+                $(stringify!($m) => {
+                    generate_grid_with::<generated::$m::Model, $nj, $nv>(model, opts, progress)
+                })*
+                other => Err(format!("model '{other}' is not compiled for the pipeline").into()),
+            }
+        };
+    }
+    generated::for_each_pipeline_model!(dispatch)
 }

@@ -2,7 +2,7 @@
 //! `manifest.json` (observer/doc/DESIGN.md §6).
 
 use super::CliResult;
-use sim::{GenerateOptions, Grid, RigKind, aerobat_model, generate_grid};
+use sim::{GenerateOptions, Grid, RigKind, generate_grid};
 use std::path::PathBuf;
 
 /// Arguments of `aerobat generate`.
@@ -33,18 +33,14 @@ pub struct Args {
     /// centre) or `nominal` (default: the model's `rig.scenario`, else nominal).
     #[arg(long)]
     pub scenario: Option<sim::scenario::Scenario>,
-    /// Model file with the Aerobat's dynamics and its own gait/aero/rig/sensors sections
-    /// (default: the built-in models/aerobat.json).
-    #[arg(long)]
-    pub model_file: Option<PathBuf>,
+    /// The model (`--model NAME`, `--model-file FILE`).
+    #[command(flatten)]
+    pub model: super::ModelArgs,
 }
 
 /// Runs `aerobat generate`.
 pub fn run(args: Args) -> CliResult {
-    let model = match &args.model_file {
-        Some(p) => model::load(p)?,
-        None => aerobat_model()?,
-    };
+    let model = args.model.resolve()?;
     let mut opts = GenerateOptions::from_model(&model, args.out.clone())?;
     if let Some(spec) = &args.grid {
         opts.grid = Grid::parse(spec, &opts.grid)?;
@@ -67,7 +63,7 @@ pub fn run(args: Args) -> CliResult {
         opts.rig = RigKind::Free;
     }
     // Neither the manifest nor a log (new or stale) may be the model file itself.
-    if let Some(mf) = &args.model_file {
+    if let Some(mf) = &args.model.model_file {
         observer::output::ensure_not_input(&args.out.join("manifest.json"), &[mf])?;
         for e in std::fs::read_dir(&args.out).into_iter().flatten().flatten() {
             let n = e.file_name().to_string_lossy().into_owned();
@@ -80,8 +76,9 @@ pub fn run(args: Args) -> CliResult {
     let manifest = generate_grid(&model, &opts, &super::Bar::new("generate", "conditions"))?;
     let samples: usize = manifest.conditions.iter().map(|c| c.samples).sum();
     eprintln!(
-        "wrote {} logs ({} samples) and manifest.json to {} in {:.1} s",
+        "wrote {} logs of model '{}' ({} samples) and manifest.json to {} in {:.1} s",
         manifest.conditions.len(),
+        model.name,
         samples,
         args.out.display(),
         t0.elapsed().as_secs_f64()

@@ -36,13 +36,15 @@ pub struct HybridData {
 /// The hybrid's inputs of a log whose offline Joints-mode estimate is `joints`; a training
 /// condition keeps only its training samples ([`Sampling::default`]).
 pub fn observe(
+    model: &model::Model,
     log: &Log,
     joints: &Estimate,
     opts: &Options,
     training: bool,
 ) -> Result<HybridData, BoxError> {
-    let offline = hybrid::inputs_from_estimate(log, joints, opts)?;
-    let (_, causal) = hybrid::inputs_from_log(log, &Options::causal(estimate::DEFAULT_GAIN))?;
+    let offline = hybrid::inputs_from_estimate(model, log, joints, opts)?;
+    let (_, causal) =
+        hybrid::inputs_from_log(model, log, &Options::causal(estimate::DEFAULT_GAIN))?;
     if training {
         let idx = Sampling::default().indices(&offline.t);
         Ok(HybridData {
@@ -269,6 +271,7 @@ pub fn all_predictions(
 /// them like the grid and scores every estimator; draws the gust figure.
 #[allow(clippy::too_many_arguments)]
 pub fn scenarios(
+    model: &model::Model,
     out: &Path,
     base: &GenerateOptions,
     quick: bool,
@@ -278,7 +281,6 @@ pub fn scenarios(
     models: &Models,
     gait: &Gait,
 ) -> Result<ScenarioResults, BoxError> {
-    let model = sim::aerobat_model()?;
     let mut res = ScenarioResults {
         scores: BTreeMap::new(),
         ablation: BTreeMap::new(),
@@ -293,11 +295,11 @@ pub fn scenarios(
         if !quick {
             g.seconds = g.seconds.max(warmup + 2.0);
         }
-        let manifest = generate_grid(&model, &g, &NoProgress)?;
+        let manifest = generate_grid(model, &g, &NoProgress)?;
         let conds: Vec<Condition> = manifest
             .conditions
             .par_iter()
-            .map(|e| observe_condition(&g.out_dir, e, est_opts, false))
+            .map(|e| observe_condition(model, &g.out_dir, e, est_opts, false))
             .collect::<Result<_, _>>()?;
         let mut pool = Pool::default();
         let mut abl = Pool::default();

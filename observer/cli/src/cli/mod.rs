@@ -46,6 +46,31 @@ impl Drop for Bar {
     }
 }
 
+/// `--model NAME` and `--model-file FILE`: the model a pipeline command runs
+/// ([`observer::models::resolve`]).
+#[derive(clap::Args, Debug, Default, Clone)]
+pub struct ModelArgs {
+    /// Compiled model to run (default `aerobat`; every `models/*.json` with a floating base and
+    /// `gait` and `aero` sections is compiled for the pipeline).
+    #[arg(long, value_name = "NAME")]
+    pub model: Option<String>,
+    /// Model file with the dynamics of a compiled model and its own gait/aero/rig/sensors
+    /// sections. A file whose dynamics (bodies, joints, masses, coordinates) match no compiled
+    /// model is refused: copy it into models/ and rebuild to compile it.
+    #[arg(long, value_name = "FILE")]
+    pub model_file: Option<std::path::PathBuf>,
+}
+
+impl ModelArgs {
+    /// The model description, checked to have compiled dynamics that run the rig pipeline
+    /// ([`observer::models::pipeline_model`]).
+    pub fn resolve(&self) -> Result<model::Model, observer::Error> {
+        let m = observer::models::resolve(self.model.as_deref(), self.model_file.as_deref())?;
+        observer::models::pipeline_model(&m)?;
+        Ok(m)
+    }
+}
+
 /// Result of a subcommand; the error is printed by `main` and the process exits non-zero.
 pub type CliResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
 

@@ -24,12 +24,17 @@ pub struct Args {
     /// Output CSV.
     #[arg(long)]
     pub out: PathBuf,
+    /// The model of the log (`--model NAME`, `--model-file FILE`).
+    #[command(flatten)]
+    pub model: super::ModelArgs,
 }
 
 /// Runs `aerobat observe`.
 pub fn run(args: Args) -> CliResult {
-    observer::output::ensure_not_input(&args.out, &[&args.log])?;
-    let model = observer::aerobat_model()?;
+    let mut inputs = vec![args.log.as_path()];
+    inputs.extend(args.model.model_file.as_deref());
+    observer::output::ensure_not_input(&args.out, &inputs)?;
+    let model = args.model.resolve()?;
     let coords: Vec<&str> = model.coordinates.iter().map(String::as_str).collect();
     let mode: Mode = args.mode.into();
     let mut required = required_columns(&coords, true, mode == Mode::LoadCell);
@@ -37,6 +42,10 @@ pub fn run(args: Args) -> CliResult {
     let optional = ["freq_hz", "wind_mps", "pitch_deg"];
     let opts = args.estimate.options()?;
     let header = Log::header(&args.log)?;
+    // Only the required columns are read below, so the joint columns are matched on the
+    // header (the estimator checks them again on what it reads).
+    observer::estimate::check_joint_columns(&model, &header, mode)
+        .map_err(|e| format!("{}: {e}", args.log.display()))?;
     required.extend(
         optional
             .iter()
@@ -48,7 +57,7 @@ pub fn run(args: Args) -> CliResult {
         eprintln!("warning: {}: {w}", args.log.display());
     }
     let est =
-        estimate_log(&log, mode, &opts).map_err(|e| format!("{}: {e}", args.log.display()))?;
+        estimate_log(&model, &log, mode, &opts).map_err(|e| format!("{}: {e}", args.log.display()))?;
     drop(log);
     let out = est
         .to_log(mode)

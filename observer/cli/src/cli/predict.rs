@@ -3,31 +3,53 @@
 use std::path::PathBuf;
 
 use super::CliResult;
-use learn::{Trained, features_from_log};
+use learn::Trained;
 use observer::log::Log;
 
 /// Arguments of `aerobat predict`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Model file written by `aerobat train`.
+    /// Network file written by `aerobat train`.
     #[arg(long)]
-    pub model: PathBuf,
+    pub mlp: PathBuf,
     /// Log to predict (CSV with the columns the model's feature set needs).
     #[arg(long)]
     pub log: PathBuf,
     /// Output CSV: `t, fx, fy, fz` (N, world frame), written atomically.
     #[arg(long)]
     pub out: PathBuf,
+    /// The model of the log (`--model NAME`, `--model-file FILE`); the network's joint inputs
+    /// must be coordinates of it.
+    #[command(flatten)]
+    pub model: super::ModelArgs,
 }
 
 /// Runs `aerobat predict`.
 pub fn run(args: Args) -> CliResult {
-    observer::output::ensure_not_input(&args.out, &[&args.log, &args.model])?;
-    let mut model = Trained::load(&args.model)?;
+    let mut inputs = vec![args.log.as_path(), args.mlp.as_path()];
+    inputs.extend(args.model.model_file.as_deref());
+    observer::output::ensure_not_input(&args.out, &inputs)?;
+    let dynamics = args.model.resolve()?;
+    let mut model = Trained::load(&args.mlp)?;
+    // A network trained on another robot's joints must not read this one's.
+    if let Some(c) = model.inputs.iter().find(|c| {
+        c.strip_prefix("q_")
+            .is_some_and(|q| !dynamics.coordinates.iter().any(|m| m == q))
+    }) {
+        return Err(format!(
+            "{}: the network reads column '{c}', which is not a coordinate of model '{}' ({}); \
+             it was trained on another model's logs",
+            args.mlp.display(),
+            dynamics.name,
+            dynamics.coordinates.join(", ")
+        )
+        .into());
+    }
     let log = Log::read(&args.log)?;
     observer::estimate::check_rotations(&log)
         .map_err(|e| format!("{}: {e}", args.log.display()))?;
-    let feats = features_from_log(&log, model.features)
+    let feats = model
+        .features_of(&log)
         .map_err(|e| format!("{}: {e}", args.log.display()))?;
     let t = log.require("t")?.to_vec();
     let n = feats.rows();

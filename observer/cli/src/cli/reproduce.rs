@@ -46,6 +46,9 @@ pub struct Args {
     /// Samples skipped at the start of every log before scoring (s).
     #[arg(long, default_value_t = 0.25)]
     pub warmup: f64,
+    /// The model of the study (`--model NAME`, `--model-file FILE`).
+    #[command(flatten)]
+    pub model: super::ModelArgs,
 }
 
 /// Bins per plunge angle of the paper-feature floor (≈ 0.03 rad wide over the stroke).
@@ -74,7 +77,7 @@ pub fn run(args: Args) -> CliResult {
     if !(args.warmup.is_finite() && args.warmup >= 0.0) {
         return Err(format!("--warmup must be non-negative, got {}", args.warmup).into());
     }
-    let model = sim::aerobat_model()?;
+    let model = args.model.resolve()?;
     let gait = Gait::from_model(&model)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("{}: cannot create directory: {e}", args.out.display()))?;
@@ -123,7 +126,7 @@ pub fn run(args: Args) -> CliResult {
         .par_iter()
         .map(|entry| {
             let training = train_ids.contains(&entry.id);
-            let c = observe_condition(&gen_opts.out_dir, entry, &est_opts, training);
+            let c = observe_condition(&model, &gen_opts.out_dir, entry, &est_opts, training);
             bar.advance(1);
             c
         })
@@ -146,7 +149,7 @@ pub fn run(args: Args) -> CliResult {
         if let Some(e) = args.epochs {
             cfg.epochs = e;
         }
-        let mut data = Dataset::new(set);
+        let mut data = Dataset::new(set, regression::input_names(set, &model)?);
         for c in conditions
             .iter()
             .filter(|c| train_ids.contains(&c.entry.id))
@@ -289,6 +292,7 @@ pub fn run(args: Args) -> CliResult {
     );
     let t0 = Instant::now();
     let scen = super::hybrid_study::scenarios(
+        &model,
         &args.out,
         &gen_opts,
         args.quick,
@@ -395,6 +399,7 @@ pub(super) fn first_after(t: &[f64], warmup: f64) -> usize {
 }
 
 pub(super) fn observe_condition(
+    model: &model::Model,
     dir: &Path,
     entry: &ManifestEntry,
     opts: &estimate::Options,
@@ -403,16 +408,16 @@ pub(super) fn observe_condition(
     let path = dir.join(&entry.file);
     let log = Log::read(&path)?;
     let named = |e: observer::Error| format!("{}: {e}", path.display());
-    let measured = estimate::estimate_log(&log, Mode::LoadCell, opts).map_err(named)?;
-    let joints = estimate::estimate_log(&log, Mode::Joints, opts).map_err(named)?;
+    let measured = estimate::estimate_log(model, &log, Mode::LoadCell, opts).map_err(named)?;
+    let joints = estimate::estimate_log(model, &log, Mode::Joints, opts).map_err(named)?;
     let realtime = estimate::Options::causal(estimate::DEFAULT_GAIN);
-    let causal = estimate::estimate_log(&log, Mode::LoadCell, &realtime).map_err(named)?;
+    let causal = estimate::estimate_log(model, &log, Mode::LoadCell, &realtime).map_err(named)?;
     let truth = regression::truth_target(&log).map_err(|e| format!("{}: {e}", path.display()))?;
-    let paper = regression::features_from_log(&log, FeatureSet::Paper)
+    let paper = regression::features_from_log(&log, FeatureSet::Paper, model)
         .map_err(|e| format!("{}: {e}", path.display()))?;
-    let phase = regression::features_from_log(&log, FeatureSet::Phase)
+    let phase = regression::features_from_log(&log, FeatureSet::Phase, model)
         .map_err(|e| format!("{}: {e}", path.display()))?;
-    let hybrid = super::hybrid_study::observe(&log, &joints, opts, training)
+    let hybrid = super::hybrid_study::observe(model, &log, &joints, opts, training)
         .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(Condition {
         entry: entry.clone(),

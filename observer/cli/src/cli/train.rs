@@ -103,6 +103,9 @@ pub struct Args {
     /// Estimator settings of the load-cell target.
     #[command(flatten)]
     pub estimate: super::EstimateArgs,
+    /// The model of the logs (`--model NAME`, `--model-file FILE`).
+    #[command(flatten)]
+    pub model: super::ModelArgs,
 }
 
 fn print_stats(name: &str, s: &ErrorStats) {
@@ -137,10 +140,25 @@ pub fn run(args: Args) -> CliResult {
     cfg.validate()?;
     let estimate = args.estimate.options()?;
 
+    let dynamics = args.model.resolve()?;
+    let manifest = sim::Manifest::read(&args.data.join("manifest.json"))?;
+    // A generated directory names its model; a rig's own manifest may leave it out.
+    if !manifest.model.is_empty() && manifest.model != dynamics.name {
+        return Err(format!(
+            "{}: the logs are of model '{}', but the model is '{}' (pass --model {})",
+            args.data.join("manifest.json").display(),
+            manifest.model,
+            dynamics.name,
+            manifest.model
+        )
+        .into());
+    }
+    let input_names = regression::input_names(cfg.features, &dynamics)?;
     let entries = read_manifest(&args.data)?;
     // The output must not replace the manifest or any log it lists.
     let inputs: Vec<PathBuf> = std::iter::once(args.data.join("manifest.json"))
         .chain(entries.iter().map(|e| regression::log_path(&args.data, e)))
+        .chain(args.model.model_file.iter().cloned())
         .collect();
     let inputs: Vec<&std::path::Path> = inputs.iter().map(PathBuf::as_path).collect();
     observer::output::ensure_not_input(&args.out, &inputs)?;
@@ -165,7 +183,7 @@ pub fn run(args: Args) -> CliResult {
         args.target
     );
 
-    let load_cell = regression::load_cell_target(estimate);
+    let load_cell = regression::load_cell_target(&dynamics, estimate);
     let target: ReferenceFn<'_> = match args.target {
         Target::LoadCell => &load_cell,
         Target::Truth => &truth_target,
@@ -180,6 +198,7 @@ pub fn run(args: Args) -> CliResult {
         &args.data,
         &train_entries,
         cfg.features,
+        &input_names,
         &cfg.sampling,
         target,
     )?;
