@@ -17,12 +17,14 @@
 //! speed-up target is measured side by side instead ([`ratio_interleaved`]: alternating
 //! batches, median of per-round ratios), which load changes on a shared machine cannot skew.
 //!
-//! Aerobat is timed through its typed module (`generated::aerobat`, nalgebra static types, what
-//! the observer calls). Other built-in models go through the registry's slice interface, which
-//! adds the copy of q, v and the outputs (reported as `interface: "slice"`).
+//! The pipeline models (`generated::for_each_pipeline_model!`: Aerobat, the flapper) are timed
+//! through their typed modules (nalgebra static types, what the observer calls). Other built-in
+//! models go through the registry's slice interface, which adds the copy of q, v and the
+//! outputs (reported as `interface: "slice"`).
 
+use generated::{Dynamics, FloatingConfig};
 use model::Model;
-use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
+use nalgebra::{DMatrix, DVector, Rotation3, SVector, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rbd::reference::{Data, Reference, State};
@@ -176,12 +178,17 @@ pub fn ratio_interleaved(
     ratios[ratios.len() / 2]
 }
 
-/// Side-by-side speed-up of the compiled fused M+C+G of Aerobat over the reference's three
+/// Side-by-side speed-up of the compiled fused M+C+G of model `D` over the reference's three
 /// calls ([`ratio_interleaved`]).
-fn aerobat_mcg_speedup(model: &Model, opts: &Options) -> Result<f64, String> {
-    use generated::aerobat as a;
+fn typed_mcg_speedup<D, const NJ: usize, const NV: usize>(
+    model: &Model,
+    opts: &Options,
+) -> Result<f64, String>
+where
+    D: Dynamics<NV, Config = FloatingConfig<NJ>>,
+{
     let states = random_states(model, opts.pool, opts.seed);
-    let typed = aerobat_pool(&states)?;
+    let typed = typed_pool::<NJ, NV>(D::NAME, &states)?;
     let r = Reference::new(model);
     let mut d = Data::new(&r);
     let nv = r.nv();
@@ -195,7 +202,7 @@ fn aerobat_mcg_speedup(model: &Model, opts: &Options) -> Result<f64, String> {
         opts,
         |i| {
             let (q, v) = black_box(&typed[i % n]);
-            black_box(a::mass_coriolis_gravity(q, v));
+            black_box(D::mass_coriolis_gravity(q, v));
         },
         |i| {
             let (s, v) = black_box(&states[i % n]);
@@ -289,85 +296,119 @@ pub fn reference_timings(model: &Model, opts: &Options) -> Vec<Timing> {
     out
 }
 
-/// One typed input of `generated::aerobat`: configuration and velocity.
-type AerobatInput = (
-    generated::aerobat::Config,
-    nalgebra::SVector<f64, { generated::aerobat::NV }>,
-);
+/// One typed input of a floating compiled model: configuration and velocity.
+type TypedInput<const NJ: usize, const NV: usize> = (FloatingConfig<NJ>, SVector<f64, NV>);
 
-/// Reference states as the typed inputs of `generated::aerobat`.
-fn aerobat_pool(states: &[(State, DVector<f64>)]) -> Result<Vec<AerobatInput>, String> {
-    use generated::aerobat as a;
+/// Reference states as the typed inputs of a floating compiled model.
+fn typed_pool<const NJ: usize, const NV: usize>(
+    name: &str,
+    states: &[(State, DVector<f64>)],
+) -> Result<Vec<TypedInput<NJ, NV>>, String> {
     states
         .iter()
         .map(|(s, v)| {
-            a::config_from_slice(&flat_q(s, true))
-                .zip(a::velocity_from_slice(v.as_slice()))
-                .ok_or_else(|| "aerobat: model file and compiled module disagree on sizes".into())
+            let ok = s.joints.len() == NJ && v.len() == NV;
+            ok.then(|| {
+                (
+                    FloatingConfig {
+                        rotation: s.rotation,
+                        position: s.position,
+                        joints: SVector::<f64, NJ>::from_fn(|i, _| s.joints[i]),
+                    },
+                    SVector::<f64, NV>::from_fn(|i, _| v[i]),
+                )
+            })
+            .ok_or_else(|| format!("{name}: model file and compiled module disagree on sizes"))
         })
         .collect()
 }
 
-/// Times the compiled Aerobat through its typed module.
-fn aerobat_typed(model: &Model, opts: &Options) -> Result<Vec<Timing>, String> {
-    use generated::aerobat as a;
-    let pool = aerobat_pool(&random_states(model, opts.pool, opts.seed))?;
+/// Times a floating compiled model through its typed module (the observer's interface).
+fn typed_timings<D, const NJ: usize, const NV: usize>(
+    model: &Model,
+    opts: &Options,
+) -> Result<Vec<Timing>, String>
+where
+    D: Dynamics<NV, Config = FloatingConfig<NJ>>,
+{
+    let pool = typed_pool::<NJ, NV>(D::NAME, &random_states(model, opts.pool, opts.seed))?;
     let n = pool.len();
     let mut out = Vec::new();
     out.push(measure("mass_matrix", opts, |i| {
-        black_box(a::mass_matrix(black_box(&pool[i % n].0)));
+        black_box(D::mass_matrix(black_box(&pool[i % n].0)));
     }));
     out.push(measure("coriolis_matrix", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
-        black_box(a::coriolis_matrix(q, v));
+        black_box(D::coriolis_matrix(q, v));
     }));
     out.push(measure("gravity", opts, |i| {
-        black_box(a::gravity(black_box(&pool[i % n].0)));
+        black_box(D::gravity(black_box(&pool[i % n].0)));
     }));
     out.push(measure("mcg", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
-        black_box(a::mass_coriolis_gravity(q, v));
+        black_box(D::mass_coriolis_gravity(q, v));
     }));
     out.push(measure("mcg_separate", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
-        black_box(a::mass_matrix(q));
-        black_box(a::coriolis_matrix(q, v));
-        black_box(a::gravity(q));
+        black_box(D::mass_matrix(q));
+        black_box(D::coriolis_matrix(q, v));
+        black_box(D::gravity(q));
     }));
     out.push(measure("momentum", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
-        black_box(a::momentum(q, v));
+        black_box(D::momentum(q, v));
     }));
     out.push(measure("observer_vector", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
-        black_box(a::observer_vector(q, v));
+        black_box(D::observer_vector(q, v));
     }));
     out.push(measure("momentum_observer_vector", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
-        black_box(a::momentum_observer_vector(q, v));
+        black_box(D::momentum_observer_vector(q, v));
     }));
     out.push(measure("momentum_observer_vector_separate", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
-        black_box(a::momentum(q, v));
-        black_box(a::observer_vector(q, v));
+        black_box(D::momentum(q, v));
+        black_box(D::observer_vector(q, v));
     }));
     out.push(measure("bias", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
-        black_box(a::bias(q, v));
+        black_box(D::bias(q, v));
     }));
     // One full observer update (momentum, drift, finiteness checks, filter), as run per sample.
-    let mut obs = observer::momentum::MomentumObserver::<a::Model, { a::NV }>::uniform(
+    let mut obs = observer::momentum::MomentumObserver::<D, NV>::uniform(
         observer::estimate::DEFAULT_GAIN,
         7000.0,
     )
     .map_err(|e| e.to_string())?;
-    let tau = nalgebra::SVector::<f64, { a::NV }>::zeros();
+    let tau = SVector::<f64, NV>::zeros();
     out.push(measure("observer_step", opts, |i| {
         let (q, v) = black_box(&pool[i % n]);
         let _ = black_box(obs.step(q, v, black_box(&tau)).map(|r| r[0]));
     }));
-    out.push(simulate_timing(model)?);
+    out.push(simulate_timing::<D, NJ, NV>(model)?);
     Ok(out)
+}
+
+/// The typed timings and the side-by-side M+C+G speed-up of pipeline model `name`, or `None`
+/// when it is not one (the other models are timed through the slice interface).
+fn typed_dispatch(
+    name: &str,
+    model: &Model,
+    opts: &Options,
+) -> Result<Option<(Vec<Timing>, f64)>, String> {
+    macro_rules! dispatch {
+        ($(($m:ident, $nj:literal, $nv:literal))*) => {
+            match name {
+                $(stringify!($m) => Ok(Some((
+                    typed_timings::<generated::$m::Model, $nj, $nv>(model, opts)?,
+                    typed_mcg_speedup::<generated::$m::Model, $nj, $nv>(model, opts)?,
+                ))),)*
+                _ => Ok(None),
+            }
+        };
+    }
+    generated::for_each_pipeline_model!(dispatch)
 }
 
 /// Runs of [`simulate_timing`] (the median is reported).
@@ -376,7 +417,10 @@ const SIMULATE_RUNS: usize = 3;
 /// `simulate_10s_tethered`: one whole 10 s tethered condition at 7 kHz (f = 3 Hz, 1 m/s,
 /// −10°, aerodynamics on), timed end to end; median (and fastest) of [`SIMULATE_RUNS`] runs,
 /// in ns per run.
-fn simulate_timing(model: &Model) -> Result<Timing, String> {
+fn simulate_timing<D, const NJ: usize, const NV: usize>(model: &Model) -> Result<Timing, String>
+where
+    D: Dynamics<NV, Config = FloatingConfig<NJ>>,
+{
     use sim::{Condition, SimOptions, Simulator, SineGait};
     let cond = Condition {
         freq_hz: 3.0,
@@ -388,8 +432,7 @@ fn simulate_timing(model: &Model) -> Result<Timing, String> {
         ..SimOptions::default()
     };
     let gait = SineGait::from_model(model, cond.freq_hz)?;
-    let mut sim =
-        Simulator::<generated::aerobat::Model, 8, 14>::new(model).map_err(|e| e.to_string())?;
+    let mut sim = Simulator::<D, NJ, NV>::new(model).map_err(|e| e.to_string())?;
     let mut runs = Vec::with_capacity(SIMULATE_RUNS);
     for _ in 0..SIMULATE_RUNS {
         let t = Instant::now();
@@ -529,12 +572,11 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
             model.nv()
         ));
     }
-    let typed = entry.name == "aerobat";
-    let mut results = if typed {
-        aerobat_typed(model, opts)?
-    } else {
-        slice_timings(entry, model, opts)
+    let (mut results, speedup) = match typed_dispatch(entry.name, model, opts)? {
+        Some((t, speedup)) => (t, Some(speedup)),
+        None => (slice_timings(entry, model, opts), None),
     };
+    let typed = speedup.is_some();
     if typed {
         results.extend(mlp_timings(opts)?);
     }
@@ -562,10 +604,10 @@ pub fn run(entry: &generated::ModelEntry, model: &Model, opts: &Options) -> Resu
         }
     }
     let mut targets = Vec::new();
-    if typed {
+    // The targets are Aerobat's figures.
+    if let Some(speedup) = speedup.filter(|_| entry.name == "aerobat") {
         let get = |name: &str| results.iter().find(|t| t.name == name);
         if let Some(mcg) = get("mcg") {
-            let speedup = aerobat_mcg_speedup(model, opts)?;
             targets.push(Target {
                 what: "compiled M+C+G speed-up over the reference (interleaved batches)".into(),
                 measured: speedup,

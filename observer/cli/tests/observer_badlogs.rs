@@ -37,6 +37,7 @@ fn observe(d: &Path, name: &str, text: &str) -> Result<(), String> {
         mode: aerobat_cli::cli::ModeArg::Loadcell,
         estimate: Default::default(),
         out: d.join(format!("{name}.out")),
+        model: Default::default(),
     })
     .map_err(|e| e.to_string())
 }

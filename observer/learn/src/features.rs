@@ -54,6 +54,11 @@ impl FeatureSet {
         }
     }
 
+    /// [`FeatureSet::inputs`] as owned names (the default model's).
+    pub fn default_inputs(self) -> Vec<String> {
+        self.inputs().iter().map(|s| s.to_string()).collect()
+    }
+
     /// Number of inputs.
     pub fn len(self) -> usize {
         self.inputs().len()

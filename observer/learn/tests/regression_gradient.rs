@@ -92,7 +92,7 @@ fn finite_difference_check_catches_a_wrong_gradient() {
 #[test]
 fn tiny_dataset_is_overfit_to_near_zero_loss() {
     let conds = regression_common::grid(&[2.5, 4.0], &[1.0], &[0.0, -10.0]);
-    let mut data = Dataset::new(FeatureSet::Phase);
+    let mut data = Dataset::new(FeatureSet::Phase, FeatureSet::Phase.default_inputs());
     let sampling = Sampling {
         downsample: 1,
         warmup_s: 0.0,

@@ -9,7 +9,7 @@ use learn::{
 
 fn small_data(set: FeatureSet) -> Dataset {
     let conds = regression_common::grid(&[2.5, 3.5], &[0.5, 2.0], &[0.0, -15.0]);
-    let mut data = Dataset::new(set);
+    let mut data = Dataset::new(set, set.default_inputs());
     let sampling = Sampling {
         downsample: 5,
         warmup_s: 0.0,
@@ -76,7 +76,7 @@ fn single_sample_inference_equals_training_forward_pass() {
             pitch_deg: -7.0,
         };
         let log = regression_common::log(&c, 500, 7000.0);
-        let feats = features_from_log(&log, set).expect("features");
+        let feats = features_from_log(&log, set, &sim::aerobat_model().unwrap()).expect("features");
         let batch = model.predict_batch(&feats).expect("batch");
         let mut worst: f64 = 0.0;
         for (i, b) in batch.iter().enumerate() {
@@ -187,7 +187,7 @@ fn phase_features_follow_the_crank_phase() {
         pitch_deg: -10.0,
     };
     let log = regression_common::log(&c, 100, 1000.0);
-    let f = features_from_log(&log, FeatureSet::Phase).expect("phase");
+    let f = features_from_log(&log, FeatureSet::Phase, &sim::aerobat_model().unwrap()).expect("phase");
     let t = 0.037;
     let phi = std::f64::consts::TAU * 4.0 * t;
     let row = f.row(37);
@@ -203,7 +203,7 @@ fn phase_features_follow_the_crank_phase() {
     for (a, b) in row.iter().zip(expect) {
         assert!((a - b).abs() < 1e-14, "{row:?} vs {expect:?}");
     }
-    let p = features_from_log(&log, FeatureSet::Paper).expect("paper");
+    let p = features_from_log(&log, FeatureSet::Paper, &sim::aerobat_model().unwrap()).expect("paper");
     let q = log.require("q_p_L").expect("q");
     assert_eq!(p.row(37), &[q[37], q[37], 4.0, -10.0, 1.5]);
 }

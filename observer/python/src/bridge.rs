@@ -6,7 +6,7 @@
 //! the `use` lines below change. Each function does what the matching CLI command does, with
 //! the same reader, the same validation and the same error messages.
 
-use learn::{Trained, features_from_log};
+use learn::Trained;
 use observer::estimate::{Mode, Options, Smoothing, Velocity, estimate_log};
 use observer::log::{Log, required_columns};
 use std::path::{Path, PathBuf};
@@ -169,7 +169,9 @@ pub fn observe(source: Source, settings: &Settings) -> Result<Columns, Error> {
         mode == Mode::LoadCell,
     );
     let log = open(source, Some(&required))?;
-    let est = estimate_log(&log, mode, &opts).map_err(|e| invalid(format!("{name}: {e}")))?;
+    let aerobat = observer::aerobat_model().map_err(invalid)?;
+    let est =
+        estimate_log(&aerobat, &log, mode, &opts).map_err(|e| invalid(format!("{name}: {e}")))?;
     // The CLI's output table, which rejects non-finite values: so does this.
     let out = est
         .to_log(mode)
@@ -229,8 +231,9 @@ impl Regressor {
             .model
             .lock()
             .map_err(|_| invalid("the model's lock is poisoned (an earlier call panicked)"))?;
-        let feats =
-            features_from_log(&log, model.features).map_err(|e| invalid(format!("{name}: {e}")))?;
+        let feats = model
+            .features_of(&log)
+            .map_err(|e| invalid(format!("{name}: {e}")))?;
         let t = log.require("t").map_err(invalid)?.to_vec();
         let n = feats.rows();
         let mut cols = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];

@@ -62,7 +62,20 @@ pub fn run(args: Args) -> CliResult {
     // The built-in models' files are embedded in the binary, so `bench` works after
     // `cargo install` with no source tree around.
     let model = match &args.model_file {
-        Some(path) => model::load(path)?,
+        // The reference must time the same dynamics as the compiled code.
+        Some(path) => {
+            let m = model::load(path)?;
+            let matched = observer::models::compiled_match(&m, &path.display().to_string())?;
+            if matched != entry.name {
+                return Err(format!(
+                    "{}: the file has the dynamics of compiled model '{matched}', not '{}'",
+                    path.display(),
+                    entry.name
+                )
+                .into());
+            }
+            m
+        }
         None => {
             let text = crate::engine::builtin_model_file(&args.model).ok_or_else(|| {
                 format!(
