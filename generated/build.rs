@@ -86,7 +86,9 @@ fn run() -> Result<(), String> {
             &model.dynamics_fingerprint(),
         )?;
         if model.base == codegen::model::Base::Floating {
-            let pipeline = ["gait", "aero"].iter().all(|s| model.extra.contains_key(*s));
+            let pipeline = ["gait", "aero"]
+                .iter()
+                .all(|s| model.extra.contains_key(*s));
             floating.push((model.name.clone(), model.nj(), model.nv(), pipeline));
         }
         names.push((model.name.clone(), path.clone()));

@@ -172,7 +172,10 @@ mod tests {
     fn every_compiled_model_matches_its_own_fingerprint() {
         for e in generated::models() {
             let m = compiled(e.name).expect("embedded model parses");
-            assert_eq!(generated::fingerprint(e.name), Some(&*m.dynamics_fingerprint()));
+            assert_eq!(
+                generated::fingerprint(e.name),
+                Some(&*m.dynamics_fingerprint())
+            );
             assert_eq!(compiled_match(&m, "test").expect("match"), e.name);
         }
     }
@@ -184,7 +187,10 @@ mod tests {
         let e = compiled_match(&m, "heavy.json").unwrap_err().to_string();
         assert!(e.contains("heavy.json") && e.contains("'aerobat'"), "{e}");
         assert!(e.contains("body 'body' field 'mass' (0.5 vs 0.02)"), "{e}");
-        assert!(e.contains("models/") && e.contains("cargo build --release"), "{e}");
+        assert!(
+            e.contains("models/") && e.contains("cargo build --release"),
+            "{e}"
+        );
         assert!(pipeline_model(&m).is_err());
     }
 
@@ -198,7 +204,13 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("'chain12'") && e.contains("no gait"), "{e}");
-        assert_eq!(pipeline_model(&compiled("aerobat").unwrap()).unwrap(), "aerobat");
-        assert_eq!(pipeline_model(&compiled("flapper").unwrap()).unwrap(), "flapper");
+        assert_eq!(
+            pipeline_model(&compiled("aerobat").unwrap()).unwrap(),
+            "aerobat"
+        );
+        assert_eq!(
+            pipeline_model(&compiled("flapper").unwrap()).unwrap(),
+            "flapper"
+        );
     }
 }

@@ -158,14 +158,14 @@ fn item1_out_equal_to_input_is_refused_and_input_kept() {
     assert!(!o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read(&log).expect("read"), before);
 
-    // predict: a model trained quickly, then --out = --log and --out = --model.
+    // predict: a model trained quickly, then --out = --log and --out = --mlp.
     let model = d.path().join("m.json");
     let o = train_quick(data(), &model, &[]);
     assert!(o.status.success(), "train: {}", stderr(&o));
     let model_before = std::fs::read(&model).expect("model");
     let o = run(&[
         "predict",
-        "--model",
+        "--mlp",
         s(&model),
         "--log",
         s(&log),
@@ -175,7 +175,7 @@ fn item1_out_equal_to_input_is_refused_and_input_kept() {
     assert!(!o.status.success());
     let o = run(&[
         "predict",
-        "--model",
+        "--mlp",
         s(&model),
         "--log",
         s(&log),
@@ -329,7 +329,7 @@ fn item3_invalid_rotations_are_rejected_in_every_mode_and_in_predict() {
         let out = d.path().join(format!("{tag}-predict.csv"));
         let o = run(&[
             "predict",
-            "--model",
+            "--mlp",
             s(&model),
             "--log",
             s(&p),

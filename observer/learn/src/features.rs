@@ -183,9 +183,10 @@ pub fn stroke_coordinates(model: &Model) -> Result<[String; 2], Error> {
                 model.coordinates[stroke]
             ))
         })?;
-    let other = layout[1 - side].0.get(place).copied().ok_or_else(|| {
-        fail("the two wings have different numbers of coordinates".to_string())
-    })?;
+    let other =
+        layout[1 - side].0.get(place).copied().ok_or_else(|| {
+            fail("the two wings have different numbers of coordinates".to_string())
+        })?;
     let (l, r) = if side == 0 {
         (stroke, other)
     } else {

@@ -98,8 +98,11 @@ impl Trained {
             .parse()
             .map_err(|e: Error| Error::new(format!("{source}: field 'feature_set': {e}")))?;
         let f: ModelFile = serde_json::from_str(text).map_err(at)?;
-        super::features::check_inputs(set, &f.inputs)
-            .map_err(|e| Error::new(format!("{source}: field 'inputs': {e}")))?;
+        super::features::check_inputs(set, &f.inputs).map_err(|e| {
+            Error::new(format!(
+                "{source}: feature set '{set}' mismatch: field 'inputs': {e}"
+            ))
+        })?;
         if f.outputs != OUTPUTS {
             return Err(Error::new(format!(
                 "{source}: field 'outputs' is {:?}, expected {:?}",

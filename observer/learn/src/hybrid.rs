@@ -788,8 +788,7 @@ pub fn inputs_from_log(
     log: &observer::log::Log,
     opts: &observer::estimate::Options,
 ) -> Result<(observer::estimate::Estimate, HybridInputs), Error> {
-    let est =
-        observer::estimate::estimate_log(model, log, observer::estimate::Mode::Joints, opts)?;
+    let est = observer::estimate::estimate_log(model, log, observer::estimate::Mode::Joints, opts)?;
     let inputs = inputs_from_estimate(model, log, &est, opts)?;
     Ok((est, inputs))
 }

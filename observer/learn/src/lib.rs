@@ -719,12 +719,14 @@ pub fn load_cell_target(
     opts: observer::estimate::Options,
 ) -> impl Fn(&observer::log::Log) -> Result<Vec<[f64; 3]>, Error> + Sync + '_ {
     move |log| {
-        Ok(observer::estimate::estimate_log(
-            model,
-            log,
-            observer::estimate::Mode::LoadCell,
-            &opts,
-        )?
-        .force)
+        Ok(
+            observer::estimate::estimate_log(
+                model,
+                log,
+                observer::estimate::Mode::LoadCell,
+                &opts,
+            )?
+            .force,
+        )
     }
 }

@@ -66,10 +66,20 @@ fn prepared() -> &'static Vec<Prepared> {
         grid()
             .iter()
             .map(|(id, log)| {
-                let (_, inputs) = hybrid::inputs_from_log(&sim::aerobat_model().unwrap(), log, &Options::offline()).unwrap();
-                let target = estimate::estimate_log(&sim::aerobat_model().unwrap(), log, Mode::LoadCell, &Options::offline())
-                    .unwrap()
-                    .force;
+                let (_, inputs) = hybrid::inputs_from_log(
+                    &sim::aerobat_model().unwrap(),
+                    log,
+                    &Options::offline(),
+                )
+                .unwrap();
+                let target = estimate::estimate_log(
+                    &sim::aerobat_model().unwrap(),
+                    log,
+                    Mode::LoadCell,
+                    &Options::offline(),
+                )
+                .unwrap()
+                .force;
                 Prepared {
                     id: *id,
                     inputs,
@@ -150,9 +160,14 @@ fn training_is_deterministic_per_seed_and_split_by_condition() {
     let p = prepared().iter().find(|p| p.id == test_ids[0]).unwrap();
     let truth = truth_target(&grid()[p.id].1).unwrap();
     let n = nrmse(&a.predict(&p.inputs).unwrap(), &truth);
-    let joints = estimate::estimate_log(&sim::aerobat_model().unwrap(), &grid()[p.id].1, Mode::Joints, &Options::offline())
-        .unwrap()
-        .force;
+    let joints = estimate::estimate_log(
+        &sim::aerobat_model().unwrap(),
+        &grid()[p.id].1,
+        Mode::Joints,
+        &Options::offline(),
+    )
+    .unwrap()
+    .force;
     let j = nrmse(&joints, &truth);
     eprintln!("held-out NRMSE hybrid {n:?}, joints-only {j:?}");
     // Five short training conditions are enough for the lift axis; the Fx correction needs
@@ -225,7 +240,8 @@ fn on_a_gust_and_a_damaged_wing_the_hybrid_beats_the_phase_regression() {
     let mut data = Dataset::new(FeatureSet::Phase, FeatureSet::Phase.default_inputs());
     for p in prepared().iter().filter(|p| train_ids.contains(&p.id)) {
         let log = &grid()[p.id].1;
-        let feats = features_from_log(log, FeatureSet::Phase, &sim::aerobat_model().unwrap()).unwrap();
+        let feats =
+            features_from_log(log, FeatureSet::Phase, &sim::aerobat_model().unwrap()).unwrap();
         data.add(p.id, &feats, &p.target, &p.inputs.t, &cfg.sampling)
             .unwrap();
     }
@@ -238,7 +254,9 @@ fn on_a_gust_and_a_damaged_wing_the_hybrid_beats_the_phase_regression() {
     for scenario in [Scenario::GUST, Scenario::DAMAGED_WING] {
         let log = simulate(cond, 99, &scenario);
         let truth = truth_target(&log).unwrap();
-        let (_, inputs) = hybrid::inputs_from_log(&sim::aerobat_model().unwrap(), &log, &Options::offline()).unwrap();
+        let (_, inputs) =
+            hybrid::inputs_from_log(&sim::aerobat_model().unwrap(), &log, &Options::offline())
+                .unwrap();
         let h = nrmse(&trained().predict(&inputs).unwrap(), &truth);
         let r = nrmse(&phase.predict_log(&log).unwrap(), &truth);
         for k in [0, 2] {

@@ -187,7 +187,8 @@ fn phase_features_follow_the_crank_phase() {
         pitch_deg: -10.0,
     };
     let log = regression_common::log(&c, 100, 1000.0);
-    let f = features_from_log(&log, FeatureSet::Phase, &sim::aerobat_model().unwrap()).expect("phase");
+    let f =
+        features_from_log(&log, FeatureSet::Phase, &sim::aerobat_model().unwrap()).expect("phase");
     let t = 0.037;
     let phi = std::f64::consts::TAU * 4.0 * t;
     let row = f.row(37);
@@ -203,7 +204,8 @@ fn phase_features_follow_the_crank_phase() {
     for (a, b) in row.iter().zip(expect) {
         assert!((a - b).abs() < 1e-14, "{row:?} vs {expect:?}");
     }
-    let p = features_from_log(&log, FeatureSet::Paper, &sim::aerobat_model().unwrap()).expect("paper");
+    let p =
+        features_from_log(&log, FeatureSet::Paper, &sim::aerobat_model().unwrap()).expect("paper");
     let q = log.require("q_p_L").expect("q");
     assert_eq!(p.row(37), &[q[37], q[37], 4.0, -10.0, 1.5]);
 }

@@ -54,7 +54,8 @@ fn no_sample_of_a_test_condition_is_seen_in_training() {
     let data = build_dataset(
         &dir,
         &train_entries,
-        FeatureSet::Phase, &FeatureSet::Phase.default_inputs(),
+        FeatureSet::Phase,
+        &FeatureSet::Phase.default_inputs(),
         &sampling,
         truth_target,
     )
@@ -84,8 +85,15 @@ fn no_sample_of_a_test_condition_is_seen_in_training() {
             .all(|c| !test_ids.contains(c))
     );
     // The normalization comes from the training rows only.
-    let all =
-        build_dataset(&dir, &entries, FeatureSet::Phase, &FeatureSet::Phase.default_inputs(), &sampling, truth_target).expect("dataset");
+    let all = build_dataset(
+        &dir,
+        &entries,
+        FeatureSet::Phase,
+        &FeatureSet::Phase.default_inputs(),
+        &sampling,
+        truth_target,
+    )
+    .expect("dataset");
     let fit_all = learn::Normalization::fit(&all.x, all.n_inputs());
     let fit_train = learn::Normalization::fit(&data.x, data.n_inputs());
     assert_eq!(model.input_norm, fit_train);
@@ -120,7 +128,8 @@ fn manifest_and_log_errors_name_the_file() {
     let err = build_dataset(
         &dir,
         &entries,
-        FeatureSet::Paper, &FeatureSet::Paper.default_inputs(),
+        FeatureSet::Paper,
+        &FeatureSet::Paper.default_inputs(),
         &Sampling::default(),
         |_| Ok(vec![[0.0; 3]]),
     )

@@ -58,7 +58,7 @@ def write(path: Path, text: str) -> Path:
 
 def cli_read_error(cli: Path, mlp_path: Path, path: Path) -> str:
     """The message `aerobat predict` (the strict reader) prints for a bad log."""
-    done = run(cli, "predict", "--model", str(mlp_path), "--log", str(path), "--out", str(path) + ".out")
+    done = run(cli, "predict", "--mlp", str(mlp_path), "--log", str(path), "--out", str(path) + ".out")
     assert done.returncode != 0
     line = done.stderr.strip().splitlines()[-1]
     assert line.startswith("error: ")
@@ -189,7 +189,7 @@ def test_regressor_equals_the_cli_bit_for_bit(
     cli: Path, mlp_path: Path, log_path: Path, tmp_path: Path
 ) -> None:
     out = tmp_path / "predicted.csv"
-    done = run(cli, "predict", "--model", str(mlp_path), "--log", str(log_path), "--out", str(out))
+    done = run(cli, "predict", "--mlp", str(mlp_path), "--log", str(log_path), "--out", str(out))
     assert done.returncode == 0, done.stderr
     model = aerobat.Regressor.load(mlp_path)
     assert model.features == "phase"

@@ -73,7 +73,13 @@ fn free_flight_tracks_true_force() {
     // The torque mapping (body frame, about the body origin): the pitch torque is the one the
     // symmetric gait produces. It has more high harmonics than the force, so check the mapping
     // at a gain where the lag is small.
-    let est = estimate_log(&sim::aerobat_model().unwrap(), &clean, Mode::Free, &Options::causal(2000.0)).unwrap();
+    let est = estimate_log(
+        &sim::aerobat_model().unwrap(),
+        &clean,
+        Mode::Free,
+        &Options::causal(2000.0),
+    )
+    .unwrap();
     let truth = &clean.column("aero_ty").unwrap()[SKIP..];
     let ty: Vec<f64> = est.torque[SKIP..].iter().map(|t| t[1]).collect();
     let e = sim_support::nrmse(&ty, truth);
@@ -121,7 +127,13 @@ fn load_cell_mode_on_the_tethered_rig() {
     // within 5 % as well.)
     let offline = Options::offline();
     let (axes, vec) = nrmse_with(&default_noise, Mode::LoadCell, &offline);
-    let est = estimate_log(&sim::aerobat_model().unwrap(), &default_noise, Mode::LoadCell, &offline).unwrap();
+    let est = estimate_log(
+        &sim::aerobat_model().unwrap(),
+        &default_noise,
+        Mode::LoadCell,
+        &offline,
+    )
+    .unwrap();
     let truth_fx = &default_noise.column("aero_fx").unwrap()[SKIP..];
     let fx_rmse = (est.force[SKIP..]
         .iter()
@@ -182,7 +194,13 @@ fn joints_only_mode_is_reported() {
     // model's own error on the true joint torques is 6.0 %.)
     assert!(vec.is_finite() && vec < 0.08, "{vec}");
     assert!(vec_n.is_finite() && vec_n < 0.12, "{vec_n}");
-    let est = estimate_log(&sim::aerobat_model().unwrap(), &clean, Mode::Joints, &Options::causal(DEFAULT_GAIN)).unwrap();
+    let est = estimate_log(
+        &sim::aerobat_model().unwrap(),
+        &clean,
+        Mode::Joints,
+        &Options::causal(DEFAULT_GAIN),
+    )
+    .unwrap();
     assert!(est.torque.iter().all(|t| t.iter().all(|x| x.is_nan())));
 }
 

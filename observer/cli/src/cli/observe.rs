@@ -56,8 +56,8 @@ pub fn run(args: Args) -> CliResult {
     for w in observer::estimate::warnings(&log, mode) {
         eprintln!("warning: {}: {w}", args.log.display());
     }
-    let est =
-        estimate_log(&model, &log, mode, &opts).map_err(|e| format!("{}: {e}", args.log.display()))?;
+    let est = estimate_log(&model, &log, mode, &opts)
+        .map_err(|e| format!("{}: {e}", args.log.display()))?;
     drop(log);
     let out = est
         .to_log(mode)
