@@ -854,6 +854,58 @@ mod tests {
         assert!(worst_causal > 0.15, "{worst_causal}");
     }
 
+    /// Until the joints-only fit handles prismatic joints, it refuses them by name (checked
+    /// before any column is read).
+    #[test]
+    fn joints_mode_refuses_prismatic_joints() {
+        let mut m = crate::aerobat_model().expect("aerobat");
+        m.bodies[1].joints[0].kind = model::JointKind::Prismatic;
+        let log = Log::try_new(vec!["t".into()]).expect("log");
+        let e = estimate_log_with::<generated::aerobat::Model, 8, 14>(
+            &m,
+            &log,
+            Mode::Joints,
+            &Options::offline(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("--mode joints") && e.contains("prismatic"),
+            "{e}"
+        );
+        // The load-cell mode does not map forces through joint axes: it goes on to the log.
+        let e = estimate_log_with::<generated::aerobat::Model, 8, 14>(
+            &m,
+            &log,
+            Mode::LoadCell,
+            &Options::offline(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(!e.contains("prismatic") && e.contains("missing"), "{e}");
+    }
+
+    #[test]
+    fn joint_columns_must_be_the_models() {
+        let m = crate::aerobat_model().expect("aerobat");
+        let mut cols = crate::log::required_columns(
+            &m.coordinates.iter().map(String::as_str).collect::<Vec<_>>(),
+            true,
+            true,
+        );
+        cols.push("extra_column".into());
+        for mode in [Mode::Free, Mode::LoadCell, Mode::Joints] {
+            assert!(check_joint_columns(&m, &cols, mode).is_ok());
+        }
+        cols.retain(|c| c != "tau_f_R");
+        cols.push("tau_x".into());
+        let e = check_joint_columns(&m, &cols, Mode::Joints)
+            .unwrap_err()
+            .to_string();
+        assert!(e.ends_with("missing tau_f_R; extra tau_x"), "{e}");
+        assert!(check_joint_columns(&m, &cols, Mode::Free).is_ok());
+    }
+
     #[test]
     fn backward_pass_keeps_constants_and_short_inputs() {
         let mut x = vec![SVector::<f64, 2>::new(1.5, -2.0); 50];

@@ -429,5 +429,31 @@ fn the_whole_pipeline_runs_on_a_second_floating_model() {
         err.contains("'flapper'") && err.contains("--model flapper"),
         "{err}"
     );
+
+    // The whole study, shortened (the figures need two wingbeats of the quick grid's 3 Hz,
+    // from a downstroke, after the 0.25 s warm-up): the report names the model.
+    let study = d.join("study");
+    ok(&[
+        "reproduce",
+        "--model",
+        "flapper",
+        "--quick",
+        "--seconds",
+        "1.2",
+        "--epochs",
+        "2",
+        "--out",
+        s(&study),
+    ]);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(study.join("report.json")).expect("report"))
+            .expect("JSON");
+    assert_eq!(report["model"], "flapper");
+    let lc = &report["estimators"]["observer_loadcell"]["nrmse_vs_truth"];
+    let (x, z) = (lc[0].as_f64(), lc[2].as_f64());
+    assert!(
+        x.is_some_and(|x| x < 0.2) && z.is_some_and(|z| z < 0.1),
+        "{lc}"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
