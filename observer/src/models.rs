@@ -118,7 +118,12 @@ fn first_difference(a: &Model, b: &Model) -> String {
             "inertia"
         } else if x.origin != y.origin || x.rotation != y.rotation {
             "origin"
-        } else if x.joints != y.joints {
+        } else if x.joints.len() != y.joints.len()
+            || x.joints.iter().zip(&y.joints).any(|(a, b)| {
+                // Limits are not dynamics.
+                (&a.name, a.kind, a.axis, a.coordinate) != (&b.name, b.kind, b.axis, b.coordinate)
+            })
+        {
             "joints"
         } else {
             continue;
@@ -192,6 +197,21 @@ mod tests {
             "{e}"
         );
         assert!(pipeline_model(&m).is_err());
+        // Joint limits are not dynamics: the difference is found in the next body.
+        let mut m = compiled("aerobat").expect("aerobat");
+        m.bodies[1].joints[0].limits = Some(model::Limits {
+            lower: Some(-1.0),
+            upper: Some(1.0),
+            velocity: None,
+            effort: None,
+        });
+        assert_eq!(
+            compiled_match(&m, "limits.json").expect("same dynamics"),
+            "aerobat"
+        );
+        m.bodies[2].com[0] += 1e-3;
+        let e = compiled_match(&m, "x.json").unwrap_err().to_string();
+        assert!(e.contains("body 'wing_L' field 'com'"), "{e}");
     }
 
     #[test]
