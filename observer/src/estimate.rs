@@ -237,10 +237,78 @@ impl Estimate {
     }
 }
 
-/// Runs the observer over a log of the Aerobat (the compiled `generated::aerobat` model).
-pub fn estimate_log(log: &Log, mode: Mode, opts: &Options) -> Result<Estimate, Error> {
-    let model = crate::aerobat_model()?;
-    estimate_log_with::<generated::aerobat::Model, 8, 14>(&model, log, mode, opts)
+/// Runs the observer over a log of `model`, with the compiled dynamics whose fingerprint is
+/// `model`'s ([`crate::models::pipeline_model`]): a description with other dynamics than every
+/// compiled model is refused, never run with another model's code.
+pub fn estimate_log(
+    model: &Model,
+    log: &Log,
+    mode: Mode,
+    opts: &Options,
+) -> Result<Estimate, Error> {
+    let name = crate::models::pipeline_model(model)?;
+    macro_rules! dispatch {
+        ($(($m:ident, $nj:literal, $nv:literal))*) => {
+            match name {
+                $(stringify!($m) => {
+                    estimate_log_with::<generated::$m::Model, $nj, $nv>(model, log, mode, opts)
+                })*
+                other => Err(format!("model '{other}' is not compiled for the pipeline").into()),
+            }
+        };
+    }
+    generated::for_each_pipeline_model!(dispatch)
+}
+
+/// The rule of the known-input modes (load cell, joints), checked on a log's column names:
+/// the log's joint columns (`q_*`, `qd_*`, `tau_*`) must name exactly the model's
+/// coordinates. A log of another robot, or with renamed joints, would otherwise feed its
+/// torques to the wrong coordinates or leave some out. The error names the missing and the
+/// extra columns. The free-flight mode reads only the model's columns and ignores the rest.
+pub fn check_joint_columns(model: &Model, columns: &[String], mode: Mode) -> Result<(), Error> {
+    if mode == Mode::Free {
+        return Ok(());
+    }
+    let mut missing = Vec::new();
+    let mut extra = Vec::new();
+    for (prefix, column) in [
+        ("q_", q_column as fn(&str) -> String),
+        ("qd_", qd_column),
+        ("tau_", tau_column),
+    ] {
+        for c in &model.coordinates {
+            let name = column(c);
+            if !columns.contains(&name) {
+                missing.push(name);
+            }
+        }
+        for c in columns {
+            if let Some(coord) = c.strip_prefix(prefix)
+                && !model.coordinates.iter().any(|m| m == coord)
+            {
+                extra.push(c.clone());
+            }
+        }
+    }
+    if missing.is_empty() && extra.is_empty() {
+        return Ok(());
+    }
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    Err(Error::Invalid(format!(
+        "--mode {}: the log's joint columns do not match the coordinates of model '{}' ({}): \
+         missing {}; extra {}",
+        mode.name(),
+        model.name,
+        model.coordinates.join(", "),
+        list(&missing),
+        list(&extra)
+    )))
 }
 
 /// One side for the Joints mode: the coordinates of its chain and its plates.
@@ -320,10 +388,7 @@ fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
                 coords.len()
             ));
         }
-        let moves = |c: usize, b: usize| {
-            let cb = kin.coordinate_body(c);
-            cb == b || is_ancestor(cb, b)
-        };
+        let moves = |c: usize, b: usize| kin.moves(c, b);
         let mut plates = Vec::new();
         for surf in aero.surfaces.iter().filter(|s| chain.contains(&s.body)) {
             let (mut w, mut wy) = (0.0, 0.0);
@@ -380,8 +445,8 @@ fn fit_side(kin: &Kinematics, f: &Frames, side: &Side, r_joints: &[f64]) -> Vect
             dirs[2 * p + k] = dir;
             for (row, &c) in side.coords.iter().enumerate() {
                 if plate.moved_by[row] {
-                    let pivot = f.origin[kin.coordinate_body(c)];
-                    a[(row, 2 * p + k)] = f.axis[c].cross(&(x - pivot)).dot(&dir);
+                    // The plate point's velocity per unit q̇_c (revolute or prismatic).
+                    a[(row, 2 * p + k)] = kin.joint_column(f, c, &x).1.dot(&dir);
                 }
             }
         }
@@ -588,6 +653,7 @@ where
         )
         .into());
     }
+    check_joint_columns(model, log.columns(), mode)?;
     let col = |name: &str| -> Result<&[f64], LogError> { log.require(name) };
     let base_names = [
         "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "px", "py", "pz", "wx",
@@ -773,6 +839,27 @@ mod tests {
         assert!(worst < 2e-4, "zero-phase error {worst}");
         // The causal filter's lag alone is ≈ ω/K = 20 % of the amplitude here.
         assert!(worst_causal > 0.15, "{worst_causal}");
+    }
+
+    #[test]
+    fn joint_columns_must_be_the_models() {
+        let m = crate::aerobat_model().expect("aerobat");
+        let mut cols = crate::log::required_columns(
+            &m.coordinates.iter().map(String::as_str).collect::<Vec<_>>(),
+            true,
+            true,
+        );
+        cols.push("extra_column".into());
+        for mode in [Mode::Free, Mode::LoadCell, Mode::Joints] {
+            assert!(check_joint_columns(&m, &cols, mode).is_ok());
+        }
+        cols.retain(|c| c != "tau_f_R");
+        cols.push("tau_x".into());
+        let e = check_joint_columns(&m, &cols, Mode::Joints)
+            .unwrap_err()
+            .to_string();
+        assert!(e.ends_with("missing tau_f_R; extra tau_x"), "{e}");
+        assert!(check_joint_columns(&m, &cols, Mode::Free).is_ok());
     }
 
     #[test]
