@@ -33,6 +33,10 @@ enum Command {
     Train(cli::train::Args),
     /// Predict forces for a log with a trained MLP.
     Predict(cli::predict::Args),
+    /// Convert a URDF robot description into a model file.
+    Import(cli::import::Args),
+    /// Write a model file as URDF or MJCF (for Pinocchio, MuJoCo).
+    Export(cli::export::Args),
 }
 
 fn main() {
@@ -55,6 +59,8 @@ fn main() {
         Command::Observe(a) => cli::observe::run(a),
         Command::Train(a) => cli::train::run(a),
         Command::Predict(a) => cli::predict::run(a),
+        Command::Import(a) => cli::import::run(a),
+        Command::Export(a) => cli::export::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

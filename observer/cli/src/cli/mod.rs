@@ -3,8 +3,10 @@
 pub mod bench;
 pub mod codegen;
 pub mod dynamics;
+pub mod export;
 pub mod generate;
 mod hybrid_study;
+pub mod import;
 pub mod observe;
 pub mod predict;
 pub mod reproduce;
