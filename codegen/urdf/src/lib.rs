@@ -118,6 +118,9 @@ pub struct Options {
     pub name: Option<String>,
     /// Gravity magnitude (m/s²); URDF has none.
     pub gravity: f64,
+    /// The coordinate order (the imported, sanitized joint names, each once); depth-first
+    /// order when `None`.
+    pub coordinates: Option<Vec<String>>,
 }
 
 impl Options {
@@ -127,6 +130,7 @@ impl Options {
             base,
             name: None,
             gravity: 9.81,
+            coordinates: None,
         }
     }
 }
@@ -947,6 +951,22 @@ impl<'input> Importer<'_, 'input> {
                 coordinates.push(s.clone());
                 joint_names.insert(j, s);
             }
+        }
+        if let Some(order) = &options.coordinates {
+            let mut sorted = order.clone();
+            sorted.sort();
+            let mut have = coordinates.clone();
+            have.sort();
+            if sorted != have {
+                return Err(self.err(
+                    &robot_place,
+                    format!(
+                        "the coordinate order must list each movable joint once: {}",
+                        coordinates.join(", ")
+                    ),
+                ));
+            }
+            coordinates = order.clone();
         }
         for (b, s) in self.bodies.iter().zip(&body_names) {
             let raw = &self.links[b.link].name;

@@ -30,6 +30,10 @@ pub struct Args {
     /// Gravity magnitude in m/s² (URDF has none).
     #[arg(long, default_value_t = 9.81)]
     pub gravity: f64,
+    /// Coordinate order, comma-separated (the imported joint names, each once); default:
+    /// depth-first order.
+    #[arg(long, value_delimiter = ',')]
+    pub coordinates: Option<Vec<String>>,
     /// Output model file (JSON); `-` for stdout.
     #[arg(long)]
     pub out: PathBuf,
@@ -56,6 +60,7 @@ pub fn run(args: Args) -> CliResult {
         },
         name: args.name,
         gravity: args.gravity,
+        coordinates: args.coordinates,
     };
     let imported = urdf_io::import(&text, &file, &options)?;
     for n in &imported.notices {
