@@ -20,7 +20,8 @@ fn median(mut x: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/urdf_quadruped.json");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/urdf_quadruped.json");
     let model = match model::load(&path) {
         Ok(m) => m,
         Err(e) => {
@@ -39,7 +40,10 @@ fn main() {
                 position: Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)),
                 joints: DVector::from_fn(quad::NJ, |_, _| rng.random_range(-3.1..3.1)),
             };
-            (s, DVector::from_fn(quad::NV, |_, _| rng.random_range(-3.0..3.0)))
+            (
+                s,
+                DVector::from_fn(quad::NV, |_, _| rng.random_range(-3.0..3.0)),
+            )
         })
         .collect();
     let typed: Vec<(quad::Config, SVector<f64, { quad::NV }>)> = states
@@ -59,8 +63,10 @@ fn main() {
     let c_ref = r.coriolis_matrix(&mut d, &states[0].0, &states[0].1);
     let g_ref = r.gravity(&mut d, &states[0].0);
     let err = [
-        (DMatrix::from_iterator(quad::NV, quad::NV, m.iter().copied()) - &m_ref).amax() / m_ref.amax(),
-        (DMatrix::from_iterator(quad::NV, quad::NV, c.iter().copied()) - &c_ref).amax() / c_ref.amax(),
+        (DMatrix::from_iterator(quad::NV, quad::NV, m.iter().copied()) - &m_ref).amax()
+            / m_ref.amax(),
+        (DMatrix::from_iterator(quad::NV, quad::NV, c.iter().copied()) - &c_ref).amax()
+            / c_ref.amax(),
         (DVector::from_iterator(quad::NV, g.iter().copied()) - &g_ref).amax() / g_ref.amax(),
     ];
     let (mut mm, mut cc, mut gg) = (
@@ -82,7 +88,11 @@ fn main() {
         let t = Instant::now();
         for i in 0..batch {
             let (q, v) = black_box(&typed[(k + i) % n]);
-            black_box((quad::mass_matrix(q), quad::coriolis_matrix(q, v), quad::gravity(q)));
+            black_box((
+                quad::mass_matrix(q),
+                quad::coriolis_matrix(q, v),
+                quad::gravity(q),
+            ));
         }
         separate.push(t.elapsed().as_secs_f64() * 1e9 / batch as f64);
         let t = Instant::now();
@@ -97,9 +107,21 @@ fn main() {
         k += batch;
     }
     let (f, s, r) = (median(fused), median(separate), median(reference));
-    println!("urdf_quadruped (nv = {}, 4096 states, median of 301 batches of {batch})", quad::NV);
-    println!("compiled vs reference at one state: M {:.1e}, C {:.1e}, G {:.1e} relative", err[0], err[1], err[2]);
-    println!("compiled fused M+C+G      {f:9.1} ns   {:5.2}x faster than the reference", r / f);
-    println!("compiled M, C, G (3 calls) {s:8.1} ns   {:5.2}x faster than the reference", r / s);
+    println!(
+        "urdf_quadruped (nv = {}, 4096 states, median of 301 batches of {batch})",
+        quad::NV
+    );
+    println!(
+        "compiled vs reference at one state: M {:.1e}, C {:.1e}, G {:.1e} relative",
+        err[0], err[1], err[2]
+    );
+    println!(
+        "compiled fused M+C+G      {f:9.1} ns   {:5.2}x faster than the reference",
+        r / f
+    );
+    println!(
+        "compiled M, C, G (3 calls) {s:8.1} ns   {:5.2}x faster than the reference",
+        r / s
+    );
     println!("reference M+C+G           {r:9.1} ns");
 }

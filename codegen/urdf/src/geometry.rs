@@ -1,6 +1,9 @@
 //! Small 3×3 helpers shared by the importer and the exporters (row-major `[[f64; 3]; 3]`, the
 //! layout of `model::Body::rotation`).
 
+// Index loops read as the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 /// A 3×3 matrix, row-major.
 pub type Mat3 = [[f64; 3]; 3];
 

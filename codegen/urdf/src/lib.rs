@@ -260,6 +260,9 @@ impl Tf {
     }
 }
 
+/// Links (or joints) with the transform that reaches them.
+type Placed = Vec<(usize, Tf)>;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Kind {
     Revolute,
@@ -734,7 +737,7 @@ impl<'input> Importer<'_, 'input> {
 
     /// Links welded to `l` by fixed joints (with their transforms from `l`'s frame), and the
     /// movable joints leaving that rigid group (with the transforms to their joint frames).
-    fn rigid_group(&self, l: usize) -> (Vec<(usize, Tf)>, Vec<(usize, Tf)>) {
+    fn rigid_group(&self, l: usize) -> (Placed, Placed) {
         let mut group = Vec::new();
         let mut frontier = Vec::new();
         let mut stack = vec![(l, Tf::IDENTITY)];

@@ -101,7 +101,7 @@ fn import_of_the_export_has_the_same_m_c_g_for_every_model_and_fixture() {
     for &(name, base) in FIXTURES {
         let file = root().join(format!("tests/urdf/{name}.urdf"));
         let text = std::fs::read_to_string(&file).expect("fixture");
-        let imp = urdf_io::import(&text, &name, &urdf_io::Options::new(base)).expect("import");
+        let imp = urdf_io::import(&text, name, &urdf_io::Options::new(base)).expect("import");
         models.push(imp.model);
     }
     let mut rng = ChaCha8Rng::seed_from_u64(12);
