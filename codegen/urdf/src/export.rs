@@ -17,7 +17,7 @@
 //! **MJCF.** Nested `<body>` elements with `pos`, `quat` (only when rotated), one `<joint>`
 //! (`hinge` or `slide`) per model joint in order, `<inertial>` with `diaginertia` or
 //! `fullinertia`, a `<freejoint>` in the root body of a floating base, and the model's gravity
-//! in `<option>`.
+//! in `<option>`. A body named `world` (a name MuJoCo reserves) is written as `world_body`.
 
 use crate::geometry::{matrix_quaternion, matrix_rpy};
 use model::{Base, Body, IDENTITY, JointKind, Model};
@@ -183,6 +183,24 @@ pub fn to_mjcf(m: &Model) -> String {
             children[p].push(k);
         }
     }
+    // MuJoCo reserves the body name "world" (the worldbody): rename such a body.
+    let mut taken: Vec<String> = m.bodies.iter().map(|b| b.name.clone()).collect();
+    let names: Vec<String> = m
+        .bodies
+        .iter()
+        .map(|b| {
+            if b.name == "world" {
+                let n = unique("world_body".to_string(), &mut taken);
+                let _ = writeln!(
+                    out,
+                    "    <!-- body 'world' is named '{n}' here: MuJoCo reserves 'world' -->"
+                );
+                n
+            } else {
+                b.name.clone()
+            }
+        })
+        .collect();
     // Depth-first, with an explicit stack: (body, depth, closing?).
     let mut stack = vec![(0usize, 2usize, false)];
     while let Some((k, depth, closing)) = stack.pop() {
@@ -192,7 +210,7 @@ pub fn to_mjcf(m: &Model) -> String {
             continue;
         }
         let b = &m.bodies[k];
-        let mut attrs = format!("name=\"{}\"", esc(&b.name));
+        let mut attrs = format!("name=\"{}\"", esc(&names[k]));
         if b.origin != [0.0; 3] {
             let _ = write!(attrs, " pos=\"{}\"", v3(&b.origin));
         }
@@ -202,7 +220,7 @@ pub fn to_mjcf(m: &Model) -> String {
         }
         let _ = writeln!(out, "{ind}<body {attrs}>");
         if k == 0 && m.base == Base::Floating {
-            let _ = writeln!(out, "{ind}  <freejoint name=\"{}_free\"/>", esc(&b.name));
+            let _ = writeln!(out, "{ind}  <freejoint name=\"{}_free\"/>", esc(&names[k]));
         }
         for j in &b.joints {
             let kind = match j.kind {

@@ -622,8 +622,12 @@ fn the_mjcf_export_has_every_body_joint_and_inertial() {
         // Each body's parent in the MJCF nesting is its parent in the model.
         for b in doc.descendants().filter(|n| n.has_tag_name("body")) {
             let name = b.attribute("name").expect("name");
+            let name = if name == "world_body" { "world" } else { name };
             let k = m.body_index(name).expect("known body");
-            let parent = b.parent_element().and_then(|p| p.attribute("name"));
+            let parent = b
+                .parent_element()
+                .and_then(|p| p.attribute("name"))
+                .map(|p| if p == "world_body" { "world" } else { p });
             let want = m.bodies[k].parent.map(|p| m.bodies[p].name.as_str());
             assert_eq!(parent.filter(|_| want.is_some()), want, "{} {name}", m.name);
         }
