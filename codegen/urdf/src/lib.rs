@@ -198,7 +198,7 @@ pub fn import(text: &str, file: &str, options: &Options) -> Result<Imported, Urd
             line: p.row,
             column: p.col,
             element: "XML".to_string(),
-            message: format!("malformed XML: {e}"),
+            message: one_line(&format!("malformed XML: {e}")),
         }
     })?;
     let mut imp = Importer {
@@ -340,13 +340,13 @@ impl<'input> Importer<'_, 'input> {
             file: self.file.to_string(),
             line: place.line,
             column: place.column,
-            element: place.element.clone(),
-            message: message.into(),
+            element: one_line(&place.element),
+            message: one_line(&message.into()),
         }
     }
 
     fn note(&mut self, level: Level, text: String) {
-        let text = format!("{}: {text}", self.file);
+        let text = format!("{}: {}", self.file, one_line(&text));
         self.notices.push(Notice { level, text });
     }
 
@@ -509,7 +509,7 @@ impl<'input> Importer<'_, 'input> {
                 );
                 self.notices.push(Notice {
                     level: Level::Warning,
-                    text,
+                    text: one_line(&text),
                 });
             }
             let j = self.joints.len();
@@ -977,7 +977,7 @@ impl<'input> Importer<'_, 'input> {
                 let text = format!("link '{raw}' becomes body '{s}'");
                 self.notices.push(Notice {
                     level: Level::Info,
-                    text: format!("{}: {text}", self.file),
+                    text: format!("{}: {}", self.file, one_line(&text)),
                 });
             }
         }
@@ -1177,6 +1177,24 @@ enum OutInertia {
 fn child<'a, 'input>(node: Node<'a, 'input>, tag: &str) -> Option<Node<'a, 'input>> {
     node.children()
         .find(|c| c.is_element() && c.tag_name().name() == tag)
+}
+
+/// `s` with control characters (a newline in an attribute, say) escaped, so that every message
+/// stays on one line.
+fn one_line(s: &str) -> String {
+    if s.chars().any(char::is_control) {
+        s.chars()
+            .map(|c| {
+                if c.is_control() {
+                    c.escape_debug().to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect()
+    } else {
+        s.to_string()
+    }
 }
 
 /// At most 40 characters of a user string, for messages.

@@ -633,3 +633,80 @@ fn the_mjcf_export_has_every_body_joint_and_inertial() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Hostile input: mutated fixtures and a deep chain never panic.
+
+#[test]
+fn mutated_fixtures_give_a_model_or_an_error_never_a_panic() {
+    let mut state = 0x9e3779b97f4a7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let pieces = [
+        "<", ">", "/", "\"", "0", "-", "e9", "nan", " ", "link", "joint", "fixed", "1e-300",
+        "&amp;",
+    ];
+    let mut outcomes = [0usize; 2];
+    for &(name, base) in FIXTURES {
+        let text = std::fs::read_to_string(root().join(format!("tests/urdf/{name}.urdf")))
+            .expect("fixture");
+        for _ in 0..300 {
+            let mut bytes: Vec<char> = text.chars().collect();
+            for _ in 0..(1 + next() % 4) {
+                let at = (next() as usize) % bytes.len();
+                match next() % 3 {
+                    0 => {
+                        bytes.remove(at);
+                    }
+                    1 => {
+                        let p = pieces[(next() as usize) % pieces.len()];
+                        for (k, c) in p.chars().enumerate() {
+                            bytes.insert(at + k, c);
+                        }
+                    }
+                    _ => {
+                        bytes[at] = pieces[(next() as usize) % pieces.len()]
+                            .chars()
+                            .next()
+                            .unwrap_or('x')
+                    }
+                }
+            }
+            let mutated: String = bytes.into_iter().collect();
+            match import(&mutated, "m.urdf", &Options::new(base)) {
+                Ok(imp) => {
+                    assert!(model::parse(&imp.json, "m.json").is_ok());
+                    assert!(imp.notices.iter().all(|n| !n.text.contains('\n')));
+                    outcomes[0] += 1;
+                }
+                Err(e) => {
+                    assert!(!e.to_string().contains('\n'), "{e}");
+                    outcomes[1] += 1;
+                }
+            }
+        }
+    }
+    // Both outcomes occur, so the mutations are neither all harmless nor all fatal.
+    assert!(outcomes[0] > 0 && outcomes[1] > 0, "{outcomes:?}");
+}
+
+#[test]
+fn a_chain_of_the_largest_link_count_imports() {
+    let mut lines = vec![link("l0")];
+    for k in 1..urdf_io::MAX_LINKS {
+        lines.push(link(&format!("l{k}")));
+        lines.push(joint(
+            &format!("j{k}"),
+            "revolute",
+            &format!("l{}", k - 1),
+            &format!("l{k}"),
+            "<origin xyz=\"0 0 0.1\" rpy=\"0.1 0 0\"/>",
+        ));
+    }
+    let imp = import(&robot(&lines), "chain.urdf", &Options::new(Base::Floating)).expect("chain");
+    assert_eq!(imp.model.nj(), urdf_io::MAX_LINKS - 1);
+}
