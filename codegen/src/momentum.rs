@@ -32,49 +32,179 @@
 //! with its CoM at the origin gives `Ṡ_ωᵀ hc = e_i · (I ω × ω)` (so ṗ_ω = I ω̇ = −ω × I ω) and,
 //! on the ṗ rows, `(ω × e_i)·m u + (ω × m u)_i = 0`.
 //!
+//! # Frames
+//!
+//! The derivation uses the root frame, but every row is a pairing of a motion vector with a
+//! force vector, the same number in any frame. [`observer_terms`] forms each row in the frame
+//! of its own joint, where the column and the body's inertia are constants (see there): on
+//! Aerobat this takes the fused `momentum_observer_vector` from 950 operations (root frame,
+//! every body's inertia and column rotated into the root's axes) to 588.
+//!
 //! The generator checks all of this at build time: the traced vectors against M v and Cᵀv − G
 //! formed from the traced matrices ([`crate::check`]), and against the §4 trace.
 
 use crate::expr::{Arena, Id};
-use crate::kinematics::Kinematics;
 use crate::model::Model;
 use crate::spatial::{self as sp, Sv};
 
-/// Composite momenta hc_b of every subtree from the bodies' momenta.
-pub fn composite(model: &Model, a: &mut Arena, k: &Kinematics, h: &[Sv]) -> Vec<Sv> {
-    let mut hc = h.to_vec();
-    for f in (0..model.bodies.len()).rev() {
-        for &ch in &k.children[f] {
-            hc[f] = sp::sadd(a, hc[f], hc[ch]);
-        }
-    }
-    hc
-}
-
-/// p' = S_jᵀ hc_b(j).
-pub fn momentum(a: &mut Arena, k: &Kinematics, hc: &[Sv]) -> Vec<Id> {
-    (0..k.col.len())
-        .map(|j| sp::sdot(a, k.col[j], hc[k.col_body[j]]))
-        .collect()
-}
-
-/// C'_§4ᵀ v' + Ω p' (primed rows), given p'.
-pub fn coriolis_transpose_v(
+/// p' and `C'_§4ᵀ v' + Ω p'` (primed rows, root-frame meaning as derived above), computed in
+/// each body's own frame, Featherstone style.
+///
+/// Both rows are pairings of a motion vector with a force vector, `p'_j = S_jᵀ hc` and
+/// `(C'_§4ᵀ v')_j = (V × S_j)ᵀ hc`, and a pairing is the same number in every frame
+/// (`(X V) × (X S) = X (V × S)` and `(X S)ᵀ (X* f) = Sᵀ f`). So each is formed in the frame
+/// just after joint j, where the column is the constant `(a_j, 0)` (revolute) or `(0, a_j)`
+/// (prismatic) and the body's spatial inertia about its origin is a constant: the body
+/// inertias are never rotated, and the numeric offsets, fixed rotations and axes fold into the
+/// DAG as numbers.
+///
+/// Forward, the velocity is carried from frame to frame: into the origin frame
+/// `Trans(o) · Rot(R)` by `ω ← Rᵀ ω`, `v ← Rᵀ (v + ω × o)`; through a revolute joint by
+/// `Eᵀ(q)` on both parts, then `ω += a q̇`; through a prismatic one by `v ← v + ω × (q a)`,
+/// then `v += a q̇`. The body's momentum in its frame is `f = m (v + ω × c)`,
+/// `n = I_c ω + c × f`. Backward, the subtree's composite momentum is carried to each joint's
+/// frame and on to the parent's by the inverse force transforms (`n, f ← E n, E f`;
+/// `n ← n + (q a) × f`; `f ← R f`, `n ← R n + o × f`). The root's frame is the root frame of
+/// [`crate::kinematics`], so the floating base's rows are the same expressions as there.
+pub fn observer_terms(
+    model: &Model,
     a: &mut Arena,
-    k: &Kinematics,
-    hc: &[Sv],
-    p: &[Id],
+    theta: &[Id],
+    vp: &[Id],
     floating: bool,
-) -> Vec<Id> {
-    let mut x: Vec<Id> = (0..k.col.len())
-        .map(|j| sp::sdot(a, k.col_dot[j], hc[k.col_body[j]]))
-        .collect();
+) -> (Vec<Id>, Vec<Id>) {
+    use crate::model::{IDENTITY, JointKind};
+    let nb = model.bodies.len();
+    let base = if floating { 6 } else { 0 };
+    let nv = model.nv();
+    // Velocity after each joint and its elementary rotation (identity for a prismatic one).
+    let mut body_vel: Vec<Sv> = Vec::with_capacity(nb);
+    let mut joint_vel: Vec<Vec<Sv>> = Vec::with_capacity(nb);
+    let mut joint_rot: Vec<Vec<sp::M3>> = Vec::with_capacity(nb);
+    let mut hc: Vec<Sv> = Vec::with_capacity(nb);
+    for body in &model.bodies {
+        let (mut w, mut v) = match body.parent {
+            Some(p) => (body_vel[p].top, body_vel[p].bottom),
+            None if floating => ([vp[0], vp[1], vp[2]], [vp[3], vp[4], vp[5]]),
+            None => (sp::Z3, sp::Z3),
+        };
+        let mut jv = Vec::with_capacity(body.joints.len());
+        let mut jr = Vec::with_capacity(body.joints.len());
+        if body.parent.is_some() {
+            let o = sp::const3(a, body.origin);
+            let wxo = sp::cross(a, w, o);
+            v = sp::add3(a, v, wxo);
+            if body.rotation != IDENTITY {
+                w = sp::ntmv(a, &body.rotation, w);
+                v = sp::ntmv(a, &body.rotation, v);
+            }
+            for jt in &body.joints {
+                let c = base + jt.coordinate;
+                let ax = sp::const3(a, jt.axis);
+                let rate = sp::scale3(a, vp[c], ax);
+                match jt.kind {
+                    JointKind::Revolute => {
+                        let q = theta[jt.coordinate];
+                        let (s, co) = (a.sin(q), a.cos(q));
+                        let e = sp::rot(a, jt.axis, s, co);
+                        w = sp::mtv(a, &e, w);
+                        v = sp::mtv(a, &e, v);
+                        w = sp::add3(a, w, rate);
+                        jr.push(e);
+                    }
+                    JointKind::Prismatic => {
+                        let d = sp::scale3(a, theta[jt.coordinate], ax);
+                        let wxd = sp::cross(a, w, d);
+                        v = sp::add3(a, v, wxd);
+                        v = sp::add3(a, v, rate);
+                        jr.push(sp::identity());
+                    }
+                }
+                jv.push(Sv { top: w, bottom: v });
+            }
+        }
+        let vel = Sv { top: w, bottom: v };
+        // The body's own momentum about its origin, from its constant inertia.
+        let c = sp::const3(a, body.com);
+        let wxc = sp::cross(a, w, c);
+        let cdot = sp::add3(a, v, wxc);
+        let f = cdot.map(|x| a.scale(body.mass, x));
+        let iw = sp::nmv(a, &body.inertia, w);
+        let cxf = sp::cross(a, c, f);
+        hc.push(Sv {
+            top: sp::add3(a, iw, cxf),
+            bottom: f,
+        });
+        body_vel.push(vel);
+        joint_vel.push(jv);
+        joint_rot.push(jr);
+    }
+    let mut p = vec![crate::expr::ZERO; nv];
+    let mut x = vec![crate::expr::ZERO; nv];
+    for f in (0..nb).rev() {
+        let body = &model.bodies[f];
+        let Some(parent) = body.parent else { continue };
+        let mut h = hc[f];
+        for (k, jt) in body.joints.iter().enumerate().rev() {
+            let c = base + jt.coordinate;
+            let ax = sp::const3(a, jt.axis);
+            let s = match jt.kind {
+                JointKind::Revolute => Sv {
+                    top: ax,
+                    bottom: sp::Z3,
+                },
+                JointKind::Prismatic => Sv {
+                    top: sp::Z3,
+                    bottom: ax,
+                },
+            };
+            p[c] = sp::sdot(a, s, h);
+            let sdot = sp::cross_motion(a, joint_vel[f][k], s);
+            x[c] = sp::sdot(a, sdot, h);
+            match jt.kind {
+                JointKind::Revolute => {
+                    let e = &joint_rot[f][k];
+                    h = Sv {
+                        top: sp::mv(a, e, h.top),
+                        bottom: sp::mv(a, e, h.bottom),
+                    };
+                }
+                JointKind::Prismatic => {
+                    let d = sp::scale3(a, theta[jt.coordinate], ax);
+                    let dxf = sp::cross(a, d, h.bottom);
+                    h.top = sp::add3(a, h.top, dxf);
+                }
+            }
+        }
+        if body.rotation != IDENTITY {
+            h = Sv {
+                top: sp::nmv(a, &body.rotation, h.top),
+                bottom: sp::nmv(a, &body.rotation, h.bottom),
+            };
+        }
+        let o = sp::const3(a, body.origin);
+        let oxf = sp::cross(a, o, h.bottom);
+        h.top = sp::add3(a, h.top, oxf);
+        hc[parent] = sp::sadd(a, hc[parent], h);
+    }
     if floating {
-        let w = [k.vp[0], k.vp[1], k.vp[2]];
+        let v0 = body_vel[0];
+        for i in 0..6 {
+            let mut s = Sv::ZERO;
+            if i < 3 {
+                s.top = sp::unit(i);
+            } else {
+                s.bottom = sp::unit(i - 3);
+            }
+            p[i] = sp::sdot(a, s, hc[0]);
+            let sdot = sp::cross_motion(a, v0, s);
+            x[i] = sp::sdot(a, sdot, hc[0]);
+        }
+        let w = [vp[0], vp[1], vp[2]];
         let wp = sp::cross(a, w, [p[3], p[4], p[5]]);
         for i in 0..3 {
             x[3 + i] = a.add(x[3 + i], wp[i]);
         }
     }
-    x
+    (p, x)
 }

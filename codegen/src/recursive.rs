@@ -26,10 +26,9 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let merged = crate::tree::merge_welded(model_as_written);
     let model = &merged.model;
     let mut sym = Symbols::new(model);
-    // Without u for M, C, G and C v + G; with it for the momentum and Cᵀv (see
-    // `kinematics::kinematics`).
+    // Without u for M, C, G and C v + G (see `kinematics::kinematics`); the momentum and Cᵀv
+    // need it and run in the bodies' own frames from v' itself.
     let kin = kinematics::kinematics(model, &mut sym, false);
-    let kin_u = kinematics::kinematics(model, &mut sym, true);
     let floating = sym.floating;
     let (nj, nv) = (model.nj(), model.nv());
     let rot = sym.rot;
@@ -51,10 +50,7 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let gp = rnea::gravity_local(model, a, floating, gamma, model.gravity);
     // The root-frame G shares the CoM positions with M and C: cheaper inside a fused function.
     let gp_shared = rnea::gravity(model, a, &kin, &bf, gamma, model.gravity);
-    let h_u = rnea::body_momenta_local(model, a, &kin_u, &bf);
-    let hc = momentum::composite(model, a, &kin_u, &h_u);
-    let pp = momentum::momentum(a, &kin_u, &hc);
-    let xp = momentum::coriolis_transpose_v(a, &kin_u, &hc, &pp, floating);
+    let (pp, xp) = momentum::observer_terms(model, a, &sym.theta, &sym.vel_primed, floating);
     // C v by RNEA with u = 0 and no gravity (G is added with its exact ṗ rows).
     let h = rnea::body_momenta_local(model, a, &kin, &bf);
     let cv = rnea::bias(model, a, &kin, &own, &h, Sv::ZERO);
