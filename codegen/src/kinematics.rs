@@ -266,3 +266,206 @@ pub fn body_frames(model: &Model, a: &mut Arena, k: &Kinematics) -> BodyFrames {
     }
     BodyFrames { com, mass }
 }
+
+/// Velocities in the bodies' own frames (Featherstone style), for the passes that form their
+/// rows in each joint's frame ([`crate::momentum::observer_terms`], [`crate::rnea::bias_local`]).
+///
+/// The frame of body f is its parent's · Trans(origin) · Rot(rotation) · J₁ · J₂ …; a motion
+/// vector is carried into it by `ω ← Rᵀ ω`, `v ← Rᵀ (v + ω × o)` for the fixed placement, by
+/// `Eᵀ(q)` on both parts for a revolute joint and by `v ← v + ω × (q a)` for a prismatic one.
+/// The offsets, fixed rotations and axes are numbers, so they fold in the arena. The root's
+/// frame is the root frame of [`kinematics`].
+#[derive(Clone, Debug)]
+pub struct LocalKinematics {
+    /// Spatial velocity of each body in its own frame.
+    pub body_vel: Vec<Sv>,
+    /// Velocity in the frame just after each joint of each body (the last is `body_vel`).
+    pub joint_vel: Vec<Vec<Sv>>,
+    /// Elementary rotation E(q) of each joint (the identity for a prismatic joint).
+    pub joint_rot: Vec<Vec<M3>>,
+    /// Velocity-product acceleration `Σ (V × S) q̇` added after each joint, same frames.
+    pub joint_acc: Vec<Vec<Sv>>,
+}
+
+/// The constant column of a joint in its own frame: `(a, 0)` revolute, `(0, a)` prismatic.
+pub fn local_column(a: &mut Arena, jt: &model::Joint) -> Sv {
+    let ax = sp::const3(a, jt.axis);
+    match jt.kind {
+        JointKind::Revolute => Sv {
+            top: ax,
+            bottom: sp::Z3,
+        },
+        JointKind::Prismatic => Sv {
+            top: sp::Z3,
+            bottom: ax,
+        },
+    }
+}
+
+/// A motion vector of the parent's frame in the frame of a body's placement (before its joints).
+fn motion_from_parent(a: &mut Arena, body: &model::Body, m: Sv) -> Sv {
+    let o = sp::const3(a, body.origin);
+    let wxo = sp::cross(a, m.top, o);
+    let mut v = sp::add3(a, m.bottom, wxo);
+    let mut w = m.top;
+    if body.rotation != model::IDENTITY {
+        w = sp::ntmv(a, &body.rotation, w);
+        v = sp::ntmv(a, &body.rotation, v);
+    }
+    Sv { top: w, bottom: v }
+}
+
+/// A force vector of a body's placement frame (before its joints) in its parent's frame.
+pub fn force_to_parent(a: &mut Arena, body: &model::Body, mut h: Sv) -> Sv {
+    if body.rotation != model::IDENTITY {
+        h = Sv {
+            top: sp::nmv(a, &body.rotation, h.top),
+            bottom: sp::nmv(a, &body.rotation, h.bottom),
+        };
+    }
+    let o = sp::const3(a, body.origin);
+    let oxf = sp::cross(a, o, h.bottom);
+    h.top = sp::add3(a, h.top, oxf);
+    h
+}
+
+/// `I V` for a body's constant spatial inertia about its own origin: `f = m (v + ω × c)`,
+/// `n = I_c ω + c × f` (the same product gives I a for an acceleration).
+pub fn inertia_mul_local(a: &mut Arena, body: &model::Body, m: Sv) -> Sv {
+    let c = sp::const3(a, body.com);
+    let wxc = sp::cross(a, m.top, c);
+    let cdot = sp::add3(a, m.bottom, wxc);
+    let f = cdot.map(|x| a.scale(body.mass, x));
+    let iw = sp::nmv(a, &body.inertia, m.top);
+    let cxf = sp::cross(a, c, f);
+    Sv {
+        top: sp::add3(a, iw, cxf),
+        bottom: f,
+    }
+}
+
+impl LocalKinematics {
+    /// A force vector of the frame after joint k of body f, in the frame before that joint.
+    pub fn force_through_joint(
+        &self,
+        a: &mut Arena,
+        theta: &[Id],
+        f: usize,
+        k: usize,
+        h: Sv,
+        jt: &model::Joint,
+    ) -> Sv {
+        match jt.kind {
+            JointKind::Revolute => {
+                let e = &self.joint_rot[f][k];
+                Sv {
+                    top: sp::mv(a, e, h.top),
+                    bottom: sp::mv(a, e, h.bottom),
+                }
+            }
+            JointKind::Prismatic => {
+                let ax = sp::const3(a, jt.axis);
+                let d = sp::scale3(a, theta[jt.coordinate], ax);
+                let dxf = sp::cross(a, d, h.bottom);
+                Sv {
+                    top: sp::add3(a, h.top, dxf),
+                    bottom: h.bottom,
+                }
+            }
+        }
+    }
+}
+
+/// A motion vector of the frame before a joint in the frame after it.
+fn motion_through_joint(a: &mut Arena, theta: &[Id], jt: &model::Joint, e: &M3, m: Sv) -> Sv {
+    match jt.kind {
+        JointKind::Revolute => Sv {
+            top: sp::mtv(a, e, m.top),
+            bottom: sp::mtv(a, e, m.bottom),
+        },
+        JointKind::Prismatic => {
+            let ax = sp::const3(a, jt.axis);
+            let d = sp::scale3(a, theta[jt.coordinate], ax);
+            let wxd = sp::cross(a, m.top, d);
+            Sv {
+                top: m.top,
+                bottom: sp::add3(a, m.bottom, wxd),
+            }
+        }
+    }
+}
+
+/// Runs the body-frame velocity pass on the velocity `vp` (v', or v' with u = 0).
+pub fn local(
+    model: &Model,
+    a: &mut Arena,
+    theta: &[Id],
+    vp: &[Id],
+    floating: bool,
+) -> LocalKinematics {
+    let nb = model.bodies.len();
+    let base = if floating { 6 } else { 0 };
+    let mut lk = LocalKinematics {
+        body_vel: Vec::with_capacity(nb),
+        joint_vel: Vec::with_capacity(nb),
+        joint_rot: Vec::with_capacity(nb),
+        joint_acc: Vec::with_capacity(nb),
+    };
+    for body in &model.bodies {
+        let mut vel = match body.parent {
+            Some(p) => motion_from_parent(a, body, lk.body_vel[p]),
+            None if floating => Sv {
+                top: [vp[0], vp[1], vp[2]],
+                bottom: [vp[3], vp[4], vp[5]],
+            },
+            None => Sv::ZERO,
+        };
+        let (mut jv, mut jr, mut ja) = (Vec::new(), Vec::new(), Vec::new());
+        if body.parent.is_some() {
+            for jt in &body.joints {
+                let c = base + jt.coordinate;
+                let e = match jt.kind {
+                    JointKind::Revolute => {
+                        let q = theta[jt.coordinate];
+                        let (s, co) = (a.sin(q), a.cos(q));
+                        sp::rot(a, jt.axis, s, co)
+                    }
+                    JointKind::Prismatic => sp::identity(),
+                };
+                vel = motion_through_joint(a, theta, jt, &e, vel);
+                let s = local_column(a, jt);
+                // (V × S) q̇ with V before or after adding S q̇ (S × S = 0).
+                let vxs = sp::cross_motion(a, vel, s);
+                ja.push(sp::sscale(a, vp[c], vxs));
+                let rate = sp::sscale(a, vp[c], s);
+                vel = sp::sadd(a, vel, rate);
+                jv.push(vel);
+                jr.push(e);
+            }
+        }
+        lk.body_vel.push(vel);
+        lk.joint_vel.push(jv);
+        lk.joint_rot.push(jr);
+        lk.joint_acc.push(ja);
+    }
+    lk
+}
+
+/// Carries an acceleration (a motion vector) of the parent's frame into body f's frame,
+/// adding each joint's velocity-product term.
+pub fn acceleration_local(
+    model: &Model,
+    a: &mut Arena,
+    theta: &[Id],
+    lk: &LocalKinematics,
+    f: usize,
+    parent_acc: Sv,
+) -> Sv {
+    let body = &model.bodies[f];
+    let mut acc = motion_from_parent(a, body, parent_acc);
+    for (k, jt) in body.joints.iter().enumerate() {
+        acc = motion_through_joint(a, theta, jt, &lk.joint_rot[f][k], acc);
+        acc = sp::sadd(a, acc, lk.joint_acc[f][k]);
+    }
+    acc
+}

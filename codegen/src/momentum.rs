@@ -44,6 +44,7 @@
 //! formed from the traced matrices ([`crate::check`]), and against the §4 trace.
 
 use crate::expr::{Arena, Id};
+use crate::kinematics;
 use crate::model::Model;
 use crate::spatial::{self as sp, Sv};
 
@@ -73,122 +74,33 @@ pub fn observer_terms(
     vp: &[Id],
     floating: bool,
 ) -> (Vec<Id>, Vec<Id>) {
-    use crate::model::{IDENTITY, JointKind};
     let nb = model.bodies.len();
     let base = if floating { 6 } else { 0 };
     let nv = model.nv();
-    // Velocity after each joint and its elementary rotation (identity for a prismatic one).
-    let mut body_vel: Vec<Sv> = Vec::with_capacity(nb);
-    let mut joint_vel: Vec<Vec<Sv>> = Vec::with_capacity(nb);
-    let mut joint_rot: Vec<Vec<sp::M3>> = Vec::with_capacity(nb);
-    let mut hc: Vec<Sv> = Vec::with_capacity(nb);
-    for body in &model.bodies {
-        let (mut w, mut v) = match body.parent {
-            Some(p) => (body_vel[p].top, body_vel[p].bottom),
-            None if floating => ([vp[0], vp[1], vp[2]], [vp[3], vp[4], vp[5]]),
-            None => (sp::Z3, sp::Z3),
-        };
-        let mut jv = Vec::with_capacity(body.joints.len());
-        let mut jr = Vec::with_capacity(body.joints.len());
-        if body.parent.is_some() {
-            let o = sp::const3(a, body.origin);
-            let wxo = sp::cross(a, w, o);
-            v = sp::add3(a, v, wxo);
-            if body.rotation != IDENTITY {
-                w = sp::ntmv(a, &body.rotation, w);
-                v = sp::ntmv(a, &body.rotation, v);
-            }
-            for jt in &body.joints {
-                let c = base + jt.coordinate;
-                let ax = sp::const3(a, jt.axis);
-                let rate = sp::scale3(a, vp[c], ax);
-                match jt.kind {
-                    JointKind::Revolute => {
-                        let q = theta[jt.coordinate];
-                        let (s, co) = (a.sin(q), a.cos(q));
-                        let e = sp::rot(a, jt.axis, s, co);
-                        w = sp::mtv(a, &e, w);
-                        v = sp::mtv(a, &e, v);
-                        w = sp::add3(a, w, rate);
-                        jr.push(e);
-                    }
-                    JointKind::Prismatic => {
-                        let d = sp::scale3(a, theta[jt.coordinate], ax);
-                        let wxd = sp::cross(a, w, d);
-                        v = sp::add3(a, v, wxd);
-                        v = sp::add3(a, v, rate);
-                        jr.push(sp::identity());
-                    }
-                }
-                jv.push(Sv { top: w, bottom: v });
-            }
-        }
-        let vel = Sv { top: w, bottom: v };
-        // The body's own momentum about its origin, from its constant inertia.
-        let c = sp::const3(a, body.com);
-        let wxc = sp::cross(a, w, c);
-        let cdot = sp::add3(a, v, wxc);
-        let f = cdot.map(|x| a.scale(body.mass, x));
-        let iw = sp::nmv(a, &body.inertia, w);
-        let cxf = sp::cross(a, c, f);
-        hc.push(Sv {
-            top: sp::add3(a, iw, cxf),
-            bottom: f,
-        });
-        body_vel.push(vel);
-        joint_vel.push(jv);
-        joint_rot.push(jr);
-    }
+    let lk = kinematics::local(model, a, theta, vp, floating);
+    let mut hc: Vec<Sv> = (0..nb)
+        .map(|f| kinematics::inertia_mul_local(a, &model.bodies[f], lk.body_vel[f]))
+        .collect();
     let mut p = vec![crate::expr::ZERO; nv];
     let mut x = vec![crate::expr::ZERO; nv];
     for f in (0..nb).rev() {
-        let body = &model.bodies[f];
-        let Some(parent) = body.parent else { continue };
+        let Some(parent) = model.bodies[f].parent else {
+            continue;
+        };
         let mut h = hc[f];
-        for (k, jt) in body.joints.iter().enumerate().rev() {
+        for (k, jt) in model.bodies[f].joints.iter().enumerate().rev() {
             let c = base + jt.coordinate;
-            let ax = sp::const3(a, jt.axis);
-            let s = match jt.kind {
-                JointKind::Revolute => Sv {
-                    top: ax,
-                    bottom: sp::Z3,
-                },
-                JointKind::Prismatic => Sv {
-                    top: sp::Z3,
-                    bottom: ax,
-                },
-            };
+            let s = kinematics::local_column(a, jt);
             p[c] = sp::sdot(a, s, h);
-            let sdot = sp::cross_motion(a, joint_vel[f][k], s);
+            let sdot = sp::cross_motion(a, lk.joint_vel[f][k], s);
             x[c] = sp::sdot(a, sdot, h);
-            match jt.kind {
-                JointKind::Revolute => {
-                    let e = &joint_rot[f][k];
-                    h = Sv {
-                        top: sp::mv(a, e, h.top),
-                        bottom: sp::mv(a, e, h.bottom),
-                    };
-                }
-                JointKind::Prismatic => {
-                    let d = sp::scale3(a, theta[jt.coordinate], ax);
-                    let dxf = sp::cross(a, d, h.bottom);
-                    h.top = sp::add3(a, h.top, dxf);
-                }
-            }
+            h = lk.force_through_joint(a, theta, f, k, h, jt);
         }
-        if body.rotation != IDENTITY {
-            h = Sv {
-                top: sp::nmv(a, &body.rotation, h.top),
-                bottom: sp::nmv(a, &body.rotation, h.bottom),
-            };
-        }
-        let o = sp::const3(a, body.origin);
-        let oxf = sp::cross(a, o, h.bottom);
-        h.top = sp::add3(a, h.top, oxf);
+        h = kinematics::force_to_parent(a, &model.bodies[f], h);
         hc[parent] = sp::sadd(a, hc[parent], h);
     }
     if floating {
-        let v0 = body_vel[0];
+        let v0 = lk.body_vel[0];
         for i in 0..6 {
             let mut s = Sv::ZERO;
             if i < 3 {

@@ -14,7 +14,7 @@
 use crate::expr::{Id, ZERO};
 use crate::kinematics::{self, Symbols};
 use crate::model::Model;
-use crate::spatial::{self as sp, M3, Sv};
+use crate::spatial::{self as sp, M3};
 use crate::trace::Traced;
 use crate::{coriolis, crba, momentum, rnea};
 
@@ -52,8 +52,7 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let gp_shared = rnea::gravity(model, a, &kin, &bf, gamma, model.gravity);
     let (pp, xp) = momentum::observer_terms(model, a, &sym.theta, &sym.vel_primed, floating);
     // C v by RNEA with u = 0 and no gravity (G is added with its exact ṗ rows).
-    let h = rnea::body_momenta_local(model, a, &kin, &bf);
-    let cv = rnea::bias(model, a, &kin, &own, &h, Sv::ZERO);
+    let cv = rnea::bias_local(model, a, &sym.theta, &kin.vp, floating);
 
     let total_mass = model.total_mass();
     let (mass, coriolis, momentum);

@@ -7,7 +7,10 @@
 //! `−ω_B × u`, which makes the primed-velocity RNEA return the bias of the true velocities
 //! (`u̇ = R_Bᵀ p̈_B − ω_B × u`, so p̈_B = 0 and ω̇_B = 0 give that root acceleration; see
 //! [`crate::recursive`] for the frame change). Body forces `f_b = I_b a_b + V_b ×* I_b V_b`
-//! are summed from the leaves to the root, and `τ'_j = S_jᵀ f_b(j)`.
+//! are summed from the leaves to the root, and `τ'_j = S_jᵀ f_b(j)`. The generator runs it
+//! with u = 0 (C v does not depend on ṗ_B) and without gravity (G is added with its exact ṗ
+//! rows, see [`crate::recursive`]), so `a_0 = 0`, and in the bodies' own frames
+//! ([`bias_local`]), where each body's inertia is a constant.
 //!
 //! G alone needs no recursion over accelerations: with the subtree's mass m_b and first
 //! moment `(m c)_b`, `G'_j = S_jᵀ (g (m c)_b × γ, g m_b γ) = g a_j · (((m c)_b − m_b o_j) × γ)`
@@ -15,9 +18,9 @@
 //! column S_j = (0, a_j): O(N) operations.
 
 use crate::expr::{Arena, Id};
-use crate::kinematics::{BodyFrames, Kinematics};
+use crate::kinematics::{self, BodyFrames, Kinematics};
 use crate::model::{JointKind, Model};
-use crate::spatial::{self as sp, Inertia, Sv, V3};
+use crate::spatial::{self as sp, Sv, V3};
 
 /// G' (primed rows; the base's u rows are g m γ).
 pub fn gravity(
@@ -61,77 +64,6 @@ pub fn gravity(
             let x = sp::dot3(a, s.top, t);
             a.mul(gk, x)
         })
-        .collect()
-}
-
-/// Spatial momentum I V of every body.
-pub fn body_momenta(a: &mut Arena, k: &Kinematics, inertia: &[Inertia]) -> Vec<Sv> {
-    (0..inertia.len())
-        .map(|f| sp::inertia_mul(a, &inertia[f], k.vel[f]))
-        .collect()
-}
-
-/// Spatial momentum of every body from its own frame: `p = m (v + ω × c)`,
-/// `L = R (I_body ω_local) + c × p`, so the body's inertia is never rotated.
-pub fn body_momenta_local(
-    model: &Model,
-    a: &mut Arena,
-    k: &Kinematics,
-    bf: &BodyFrames,
-) -> Vec<Sv> {
-    (0..model.bodies.len())
-        .map(|f| {
-            let w = k.vel[f].top;
-            let c = bf.com[f];
-            let wxc = sp::cross(a, w, c);
-            let cdot = sp::add3(a, k.vel[f].bottom, wxc);
-            let p = sp::scale3(a, bf.mass[f], cdot);
-            let il = sp::nmv(a, &model.bodies[f].inertia, k.omega_local[f]);
-            let lw = sp::mv(a, &k.rot[f], il);
-            let cxp = sp::cross(a, c, p);
-            Sv {
-                top: sp::add3(a, lw, cxp),
-                bottom: p,
-            }
-        })
-        .collect()
-}
-
-/// RNEA with zero joint accelerations from the root acceleration `a0`: S_jᵀ f_b(j) per column.
-pub fn bias(
-    model: &Model,
-    a: &mut Arena,
-    k: &Kinematics,
-    inertia: &[Inertia],
-    momenta: &[Sv],
-    a0: Sv,
-) -> Vec<Id> {
-    let nb = model.bodies.len();
-    let mut acc: Vec<Sv> = Vec::with_capacity(nb);
-    let mut force: Vec<Sv> = Vec::with_capacity(nb);
-    for f in 0..nb {
-        let mut x = match model.bodies[f].parent {
-            Some(p) => acc[p],
-            None => a0,
-        };
-        for &c in &k.support[f] {
-            if k.col_body[c] == f && model.bodies[f].parent.is_some() {
-                let t = sp::sscale(a, k.vp[c], k.col_dot[c]);
-                x = sp::sadd(a, x, t);
-            }
-        }
-        acc.push(x);
-        let ia = sp::inertia_mul(a, &inertia[f], x);
-        let vxh = sp::cross_force(a, k.vel[f], momenta[f]);
-        force.push(sp::sadd(a, ia, vxh));
-    }
-    for f in (0..nb).rev() {
-        for &ch in &k.children[f] {
-            force[f] = sp::sadd(a, force[f], force[ch]);
-        }
-    }
-    (0..k.col.len())
-        .map(|j| sp::sdot(a, k.col[j], force[k.col_body[j]]))
         .collect()
 }
 
@@ -238,6 +170,59 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
         let mg = a.constant(mass[0] * g);
         for i in 0..3 {
             out[3 + i] = a.mul(mg, gamma[i]);
+        }
+    }
+    out
+}
+
+/// C'v' (RNEA with zero joint accelerations and a zero root acceleration, see the module
+/// docs) in the bodies' own frames: each body's constant spatial inertia about its origin, the accelerations and forces
+/// carried between frames by the transforms of [`kinematics::LocalKinematics`], and
+/// `τ'_j = S_jᵀ f` formed in the frame of joint j, where S_j is a constant. The pairing is the
+/// same number in every frame, so the rows are those of the root-frame recursion the module
+/// docs describe; the body inertias are never rotated (Aerobat's `bias`: 1,340 operations in
+/// the root frame, 830 here).
+pub fn bias_local(
+    model: &Model,
+    a: &mut Arena,
+    theta: &[Id],
+    vp: &[Id],
+    floating: bool,
+) -> Vec<Id> {
+    let nb = model.bodies.len();
+    let base = if floating { 6 } else { 0 };
+    let lk = kinematics::local(model, a, theta, vp, floating);
+    let mut acc: Vec<Sv> = Vec::with_capacity(nb);
+    let mut force: Vec<Sv> = Vec::with_capacity(nb);
+    for (f, body) in model.bodies.iter().enumerate() {
+        let x = match body.parent {
+            Some(p) => kinematics::acceleration_local(model, a, theta, &lk, f, acc[p]),
+            None => Sv::ZERO,
+        };
+        let ia = kinematics::inertia_mul_local(a, body, x);
+        let h = kinematics::inertia_mul_local(a, body, lk.body_vel[f]);
+        let vxh = sp::cross_force(a, lk.body_vel[f], h);
+        acc.push(x);
+        force.push(sp::sadd(a, ia, vxh));
+    }
+    let mut out = vec![crate::expr::ZERO; model.nv()];
+    for f in (0..nb).rev() {
+        let Some(parent) = model.bodies[f].parent else {
+            continue;
+        };
+        let mut h = force[f];
+        for (k, jt) in model.bodies[f].joints.iter().enumerate().rev() {
+            let s = kinematics::local_column(a, jt);
+            out[base + jt.coordinate] = sp::sdot(a, s, h);
+            h = lk.force_through_joint(a, theta, f, k, h, jt);
+        }
+        h = kinematics::force_to_parent(a, &model.bodies[f], h);
+        force[parent] = sp::sadd(a, force[parent], h);
+    }
+    if floating {
+        for i in 0..3 {
+            out[i] = force[0].top[i];
+            out[3 + i] = force[0].bottom[i];
         }
     }
     out
