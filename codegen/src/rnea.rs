@@ -68,12 +68,16 @@ pub fn gravity(
 }
 
 /// G' by the same identity in each joint's own frame, where the joint axis is a constant:
-/// `G'_j = (g γ_j) · (a_j × d_j)`, with γ_j the world's up and d_j the subtree's first mass
+/// `G'_j = γ_j · (a_j × g d_j)`, with γ_j the world's up and d_j the subtree's first mass
 /// moment about the joint's origin, both in the frame just after joint j. γ is carried down
-/// the chain and d up it by one elementary rotation per joint, so a principal axis costs a
+/// the chain and g d up it by one elementary rotation per joint, so a principal axis costs a
 /// few operations per joint (a fixed origin rotation costs one numeric rotation each way, a
-/// prismatic joint shifts d by m q a). The floating base's rows are `(m c)_tree × g γ` (angular) and
-/// `g m γ` (linear, replaced by `g m e3` in the world frame).
+/// prismatic joint shifts d by m q a). Two savings: g is folded into the numeric first moments
+/// (γ itself is never scaled), and a revolute joint's row is formed one frame up, as
+/// `γ_{j−1} · (a_j × E_j g d_j)` (E_j turns about a_j, so `E (a × d) = a × E d`, and `E_j d_j`
+/// is what the parent needs anyway): γ is never carried past a chain's last joint. The
+/// floating base's rows are `g (m c)_tree × γ` (angular) and `g m γ` (linear, replaced by
+/// `g m e3` in the world frame).
 pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g: f64) -> Vec<Id> {
     let nb = model.bodies.len();
     let base = if floating { 6 } else { 0 };
@@ -84,16 +88,15 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
         let v = a.var_id((theta0 + c) as u32);
         (a.sin(v), a.cos(v))
     };
-    let gk = a.constant(g);
-    let gg = sp::scale3(a, gk, gamma);
-    // Forward: g γ in each body frame, and after each joint.
+    // Forward: γ in each body frame, and just before each joint (a prismatic joint turns
+    // nothing, so its γ is the same on both sides).
     let mut gamma_body: Vec<V3> = Vec::with_capacity(nb);
-    let mut gamma_joint: Vec<Vec<V3>> = Vec::with_capacity(nb);
+    let mut gamma_before: Vec<Vec<V3>> = Vec::with_capacity(nb);
     let mut rots: Vec<Vec<sp::M3>> = Vec::with_capacity(nb);
     for body in &model.bodies {
         let mut x = match body.parent {
             Some(p) => gamma_body[p],
-            None => gg,
+            None => gamma,
         };
         if body.rotation != crate::model::IDENTITY {
             x = sp::ntmv(a, &body.rotation, x);
@@ -101,7 +104,8 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
         let mut gj = Vec::new();
         let mut rs = Vec::new();
         for jt in &body.joints {
-            // A prismatic joint turns nothing: γ stays (its entry in `rs` is unused).
+            gj.push(x);
+            // Unused entries (γ past a chain's last joint) are dropped with the dead code.
             let e = match jt.kind {
                 JointKind::Revolute => {
                     let (s, c) = trig(a, jt.coordinate);
@@ -111,21 +115,20 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
                 }
                 JointKind::Prismatic => sp::identity(),
             };
-            gj.push(x);
             rs.push(e);
         }
         gamma_body.push(x);
-        gamma_joint.push(gj);
+        gamma_before.push(gj);
         rots.push(rs);
     }
-    // Backward: first moment of each subtree about its body origin, in its body frame.
+    // Backward: g times the first moment of each subtree about its body origin, body frame.
     let mut mass: Vec<f64> = model.bodies.iter().map(|b| b.mass).collect();
     let mut d: Vec<V3> = model
         .bodies
         .iter()
         .map(|b| {
-            let mc = [b.mass * b.com[0], b.mass * b.com[1], b.mass * b.com[2]];
-            sp::const3(a, mc)
+            let gm = g * b.mass;
+            sp::const3(a, [gm * b.com[0], gm * b.com[1], gm * b.com[2]])
         })
         .collect();
     for f in (0..nb).rev() {
@@ -135,18 +138,18 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
             let ax = sp::const3(a, jt.axis);
             match jt.kind {
                 JointKind::Revolute => {
-                    let axd = sp::cross(a, ax, x);
-                    out[base + jt.coordinate] = sp::dot3(a, gamma_joint[f][k], axd);
                     x = sp::mv(a, &rots[f][k], x);
+                    let axd = sp::cross(a, ax, x);
+                    out[base + jt.coordinate] = sp::dot3(a, gamma_before[f][k], axd);
                 }
                 JointKind::Prismatic => {
                     // S = (0, a): G = m_subtree g γ · a. Before the slide the origin sits
                     // q·a behind, so the first moment about it gains m_subtree q a.
-                    let ga = sp::dot3(a, gamma_joint[f][k], ax);
-                    let mk = a.constant(mass[f]);
-                    out[base + jt.coordinate] = a.mul(mk, ga);
+                    let ga = sp::dot3(a, gamma_before[f][k], ax);
+                    let mg = a.constant(mass[f] * g);
+                    out[base + jt.coordinate] = a.mul(mg, ga);
                     let q = a.var_id((theta0 + jt.coordinate) as u32);
-                    let mq = a.mul(mk, q);
+                    let mq = a.mul(mg, q);
                     let shift = sp::scale3(a, mq, ax);
                     x = sp::add3(a, x, shift);
                 }
@@ -158,14 +161,15 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
                 x = sp::nmv(a, &body.rotation, x);
             }
             let o = body.origin;
-            let mo = sp::const3(a, [mass[f] * o[0], mass[f] * o[1], mass[f] * o[2]]);
+            let gm = g * mass[f];
+            let mo = sp::const3(a, [gm * o[0], gm * o[1], gm * o[2]]);
             let moved = sp::add3(a, x, mo);
             d[p] = sp::add3(a, d[p], moved);
             mass[p] += mass[f];
         }
     }
     if floating {
-        let t = sp::cross(a, d[0], gg);
+        let t = sp::cross(a, d[0], gamma);
         out[..3].copy_from_slice(&t);
         let mg = a.constant(mass[0] * g);
         for i in 0..3 {
