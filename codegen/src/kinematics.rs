@@ -1,9 +1,14 @@
 //! Forward kinematics on symbolic scalars: the first pass of every recursive algorithm.
 //!
-//! Frame. Every spatial quantity is expressed in the root body's axes, about the root's origin
-//! at the current instant (a point fixed in space that the root's origin passes through now).
-//! The root's rotation R_B then never enters the recursion: it appears only when the
-//! floating-base rows are rotated back at the end (see [`crate::recursive`]).
+//! Frame. [`kinematics`] expresses every spatial quantity in the root body's axes, about the
+//! root's origin at the current instant (a point fixed in space that the root's origin passes
+//! through now). The root's rotation R_B then never enters the recursion: it appears only when
+//! the floating-base rows are rotated back at the end (see [`crate::recursive`]). CRBA and the
+//! Coriolis matrix run in that frame. The vector passes (momentum, Cᵀv, C v) run instead in
+//! each body's own frame ([`local`], Featherstone style), where a body's spatial inertia and
+//! its joints' columns are constants: their rows are pairings of motion and force vectors, the
+//! same numbers in any frame, and the root's own frame is the root frame, so both meet at the
+//! floating base with the same meaning.
 //!
 //! Velocities. The recursion runs on the *primed* velocity `v' = [ω_B, u, θ̇]` with
 //! `u = R_Bᵀ ṗ_B` (the base's linear velocity in its own axes). In this frame every velocity

@@ -38,7 +38,8 @@
 //! force vector, the same number in any frame. [`observer_terms`] forms each row in the frame
 //! of its own joint, where the column and the body's inertia are constants (see there): on
 //! Aerobat this takes the fused `momentum_observer_vector` from 950 operations (root frame,
-//! every body's inertia and column rotated into the root's axes) to 588.
+//! every body's inertia and column rotated into the root's axes) to 588 (571 with the G of
+//! [`crate::rnea::gravity_local`]).
 //!
 //! The generator checks all of this at build time: the traced vectors against M v and Cᵀv − G
 //! formed from the traced matrices ([`crate::check`]), and against the §4 trace.

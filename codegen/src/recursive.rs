@@ -3,8 +3,9 @@
 //! [`crate::momentum`]), run on symbolic scalars. This is the trace the generator emits; the
 //! §4 trace ([`crate::trace`]) is its independent cross-check.
 //!
-//! The algorithms work in the root frame with primed velocities `v' = Tᵀ v`,
-//! `T = diag(1, R_B, 1)`. The true-velocity quantities follow as `M = T M' Tᵀ`,
+//! The algorithms work in the root frame (CRBA, Coriolis; the vector passes in the bodies'
+//! own frames, with the same meaning, see [`crate::kinematics::local`]) with primed
+//! velocities `v' = Tᵀ v`, `T = diag(1, R_B, 1)`. The true-velocity quantities follow as `M = T M' Tᵀ`,
 //! `C = T (C'_§4 − M' Ω) Tᵀ` with `Ω = diag(0, S(ω_B), 0)`, `G = T G'`, `p = T p'`,
 //! `Cᵀv − G = T (C'_§4ᵀ v' + Ω p') − G` (derivation in [`crate::momentum`]), and
 //! `C v + G = T · RNEA'` with the root acceleration of [`crate::rnea`]. R_B enters only in

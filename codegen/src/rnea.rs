@@ -224,10 +224,8 @@ pub fn bias_local(
         force[parent] = sp::sadd(a, force[parent], h);
     }
     if floating {
-        for i in 0..3 {
-            out[i] = force[0].top[i];
-            out[3 + i] = force[0].bottom[i];
-        }
+        out[..3].copy_from_slice(&force[0].top);
+        out[3..6].copy_from_slice(&force[0].bottom);
     }
     out
 }
