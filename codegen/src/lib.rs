@@ -236,7 +236,24 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         )
         .map_err(Error::Check)?;
     }
+    let mut root_traced = traced.clone();
+    root_traced.momentum.clone_from(&alt.momentum_root);
+    root_traced
+        .observer_vector
+        .clone_from(&alt.observer_vector_root);
+    root_traced.bias.clone_from(&alt.bias_root[0]);
+    if try_alternatives {
+        check::agree(
+            &model.name,
+            &root_traced,
+            &traced,
+            check::CROSS_CHECK_STATES,
+            CHECK_SEED,
+        )
+        .map_err(Error::Check)?;
+    }
     drop(alt_traced);
+    drop(root_traced);
     let cross_check = if model_as_written.bodies.len() <= CROSS_CHECK_MAX_BODIES {
         let reference = trace::trace(model_as_written);
         check::agree(
@@ -258,9 +275,18 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         vec![m.clone()],
         vec![c.clone()],
         vec![traced.gravity.clone(), alt.gravity.clone()],
-        vec![traced.momentum.clone()],
-        vec![traced.observer_vector.clone(), alt.observer_vector.clone()],
-        vec![traced.bias.clone(), alt.bias.clone()],
+        vec![traced.momentum.clone(), alt.momentum_root.clone()],
+        vec![
+            traced.observer_vector.clone(),
+            alt.observer_vector.clone(),
+            alt.observer_vector_root.clone(),
+        ],
+        vec![
+            traced.bias.clone(),
+            alt.bias.clone(),
+            alt.bias_root[0].clone(),
+            alt.bias_root[1].clone(),
+        ],
         vec![
             cat(&[&m, &c, &traced.gravity]),
             cat(&[&m, &c, &alt.gravity]),
@@ -268,6 +294,7 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         vec![
             cat(&[&traced.momentum, &traced.observer_vector]),
             cat(&[&traced.momentum, &alt.observer_vector]),
+            cat(&[&alt.momentum_root, &alt.observer_vector_root]),
         ],
     ];
     let share_coriolis = model.bodies.len() >= SHARED_CORIOLIS_MIN_BODIES;

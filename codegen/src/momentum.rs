@@ -45,9 +45,73 @@
 //! formed from the traced matrices ([`crate::check`]), and against the §4 trace.
 
 use crate::expr::{Arena, Id};
-use crate::kinematics;
+use crate::kinematics::{self, BodyFrames, Kinematics};
 use crate::model::Model;
 use crate::spatial::{self as sp, Sv};
+
+/// The root-frame form of the same rows ([`momentum`], [`coriolis_transpose_v`]), kept as an
+/// alternative: it costs fewer operations on a floating base with few joints (`welded` in
+/// models/: 172 operations against 177), where carrying the base's velocity into a body frame
+/// saves nothing. The generator emits whichever form is cheaper per function.
+/// Spatial momentum of every body in the root frame (for the root-frame form): `p = m (v + ω × c)`,
+/// `L = R (I_body ω_local) + c × p`, so the body's inertia is never rotated.
+pub fn body_momenta_root(model: &Model, a: &mut Arena, k: &Kinematics, bf: &BodyFrames) -> Vec<Sv> {
+    (0..model.bodies.len())
+        .map(|f| {
+            let w = k.vel[f].top;
+            let c = bf.com[f];
+            let wxc = sp::cross(a, w, c);
+            let cdot = sp::add3(a, k.vel[f].bottom, wxc);
+            let p = sp::scale3(a, bf.mass[f], cdot);
+            let il = sp::nmv(a, &model.bodies[f].inertia, k.omega_local[f]);
+            let lw = sp::mv(a, &k.rot[f], il);
+            let cxp = sp::cross(a, c, p);
+            Sv {
+                top: sp::add3(a, lw, cxp),
+                bottom: p,
+            }
+        })
+        .collect()
+}
+
+/// Composite momenta hc_b of every subtree from the bodies' momenta.
+pub fn composite(model: &Model, a: &mut Arena, k: &Kinematics, h: &[Sv]) -> Vec<Sv> {
+    let mut hc = h.to_vec();
+    for f in (0..model.bodies.len()).rev() {
+        for &ch in &k.children[f] {
+            hc[f] = sp::sadd(a, hc[f], hc[ch]);
+        }
+    }
+    hc
+}
+
+/// p' = S_jᵀ hc_b(j).
+pub fn momentum(a: &mut Arena, k: &Kinematics, hc: &[Sv]) -> Vec<Id> {
+    (0..k.col.len())
+        .map(|j| sp::sdot(a, k.col[j], hc[k.col_body[j]]))
+        .collect()
+}
+
+/// C'_§4ᵀ v' + Ω p' (primed rows), given p'.
+pub fn coriolis_transpose_v(
+    a: &mut Arena,
+    k: &Kinematics,
+    hc: &[Sv],
+    p: &[Id],
+    floating: bool,
+) -> Vec<Id> {
+    let mut x: Vec<Id> = (0..k.col.len())
+        .map(|j| sp::sdot(a, k.col_dot[j], hc[k.col_body[j]]))
+        .collect();
+    if floating {
+        let w = [k.vp[0], k.vp[1], k.vp[2]];
+        let wp = sp::cross(a, w, [p[3], p[4], p[5]]);
+        for i in 0..3 {
+            x[3 + i] = a.add(x[3 + i], wp[i]);
+        }
+    }
+    x
+}
 
 /// p' and `C'_§4ᵀ v' + Ω p'` (primed rows, root-frame meaning as derived above), computed in
 /// each body's own frame, Featherstone style.

@@ -15,7 +15,7 @@
 use crate::expr::{Id, ZERO};
 use crate::kinematics::{self, Symbols};
 use crate::model::Model;
-use crate::spatial::{self as sp, M3};
+use crate::spatial::{self as sp, M3, Sv};
 use crate::trace::Traced;
 use crate::{coriolis, crba, momentum, rnea};
 
@@ -30,6 +30,8 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     // Without u for M, C, G and C v + G (see `kinematics::kinematics`); the momentum and Cᵀv
     // need it and run in the bodies' own frames from v' itself.
     let kin = kinematics::kinematics(model, &mut sym, false);
+    // The root-frame form of the momentum and Cᵀv (an alternative) needs the root-frame pass with u.
+    let kin_u = kinematics::kinematics(model, &mut sym, true);
     let floating = sym.floating;
     let (nj, nv) = (model.nj(), model.nv());
     let rot = sym.rot;
@@ -52,11 +54,17 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     // The root-frame G shares the CoM positions with M and C: cheaper inside a fused function.
     let gp_shared = rnea::gravity(model, a, &kin, &bf, gamma, model.gravity);
     let (pp, xp) = momentum::observer_terms(model, a, &sym.theta, &sym.vel_primed, floating);
+    let h_u = momentum::body_momenta_root(model, a, &kin_u, &bf);
+    let hc = momentum::composite(model, a, &kin_u, &h_u);
+    let pp_root = momentum::momentum(a, &kin_u, &hc);
+    let xp_root = momentum::coriolis_transpose_v(a, &kin_u, &hc, &pp_root, floating);
     // C v by RNEA with u = 0 and no gravity (G is added with its exact ṗ rows).
     let cv = rnea::bias_local(model, a, &sym.theta, &kin.vp, floating);
+    let h = momentum::body_momenta_root(model, a, &kin, &bf);
+    let cv_root = rnea::bias(model, a, &kin, &own, &h, Sv::ZERO);
 
     let total_mass = model.total_mass();
-    let (mass, coriolis, momentum);
+    let (mass, coriolis, momentum, momentum_root);
     let (gravity, observer_vector, bias);
     if floating {
         // C = T (C'_§4 − M' Ω) Tᵀ, whose ṗ columns vanish: J_c's ṗ columns are the constant
@@ -82,6 +90,7 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
         mass = m;
         coriolis = rotate_rows(a, &rot, &cp);
         momentum = rotate_vec(a, &rot, &pp);
+        momentum_root = rotate_vec(a, &rot, &pp_root);
     } else {
         for i in 0..nv {
             for j in 0..i {
@@ -91,14 +100,22 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
         mass = mp;
         coriolis = cp;
         momentum = pp;
+        momentum_root = pp_root;
     }
     let g = model.gravity;
     (gravity, observer_vector, bias) = vectors(a, floating, &rot, &gp, &xp, &cv, total_mass, g);
     let (g2, x2, b2) = vectors(a, floating, &rot, &gp_shared, &xp, &cv, total_mass, g);
+    let (_, x3, b3) = vectors(a, floating, &rot, &gp, &xp_root, &cv_root, total_mass, g);
+    let (_, _, b4) = vectors(
+        a, floating, &rot, &gp_shared, &xp_root, &cv_root, total_mass, g,
+    );
     let alt = Alternative {
         gravity: g2,
         observer_vector: x2,
         bias: b2,
+        momentum_root,
+        observer_vector_root: x3,
+        bias_root: [b3, b4],
     };
     let t = Traced {
         arena: sym.arena,
@@ -116,8 +133,9 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     (t, alt)
 }
 
-/// The same G, Cᵀv − G and C v + G from the root-frame G of [`rnea::gravity`] (another DAG
-/// with the same values): the generator emits whichever costs fewer operations per function.
+/// The same G, Cᵀv − G and C v + G from the root-frame G of [`rnea::gravity`], and M v and
+/// Cᵀv − G by the root-frame form of [`momentum`] (other DAGs with the same values): the
+/// generator emits whichever costs fewer operations per function.
 #[derive(Clone, Debug)]
 pub struct Alternative {
     /// G.
@@ -126,6 +144,13 @@ pub struct Alternative {
     pub observer_vector: Vec<Id>,
     /// C v + G.
     pub bias: Vec<Id>,
+    /// M v by the root-frame form of [`momentum`] (the emitted form is the body-frame one).
+    pub momentum_root: Vec<Id>,
+    /// Cᵀ v − G by the root-frame form, with the G of [`rnea::gravity_local`].
+    pub observer_vector_root: Vec<Id>,
+    /// C v + G by the root-frame RNEA ([`rnea::bias`]), with the G of [`rnea::gravity_local`]
+    /// and of [`rnea::gravity`].
+    pub bias_root: [Vec<Id>; 2],
 }
 
 /// G, Cᵀv − G and C v + G of the true velocities from the primed G', C'_§4ᵀv' + Ω p' and C'v'.

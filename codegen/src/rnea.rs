@@ -20,7 +20,7 @@
 use crate::expr::{Arena, Id};
 use crate::kinematics::{self, BodyFrames, Kinematics};
 use crate::model::{JointKind, Model};
-use crate::spatial::{self as sp, Sv, V3};
+use crate::spatial::{self as sp, Inertia, Sv, V3};
 
 /// G' (primed rows; the base's u rows are g m γ).
 pub fn gravity(
@@ -64,6 +64,46 @@ pub fn gravity(
             let x = sp::dot3(a, s.top, t);
             a.mul(gk, x)
         })
+        .collect()
+}
+
+/// RNEA with zero joint accelerations from the root acceleration `a0`, in the root frame:
+/// S_jᵀ f_b(j) per column. Kept as an alternative to [`bias_local`]: it is cheaper on tiny
+/// trees (the cart-pole of codegen/tests/models: 4 operations against 14).
+pub fn bias(
+    model: &Model,
+    a: &mut Arena,
+    k: &Kinematics,
+    inertia: &[Inertia],
+    momenta: &[Sv],
+    a0: Sv,
+) -> Vec<Id> {
+    let nb = model.bodies.len();
+    let mut acc: Vec<Sv> = Vec::with_capacity(nb);
+    let mut force: Vec<Sv> = Vec::with_capacity(nb);
+    for f in 0..nb {
+        let mut x = match model.bodies[f].parent {
+            Some(p) => acc[p],
+            None => a0,
+        };
+        for &c in &k.support[f] {
+            if k.col_body[c] == f && model.bodies[f].parent.is_some() {
+                let t = sp::sscale(a, k.vp[c], k.col_dot[c]);
+                x = sp::sadd(a, x, t);
+            }
+        }
+        acc.push(x);
+        let ia = sp::inertia_mul(a, &inertia[f], x);
+        let vxh = sp::cross_force(a, k.vel[f], momenta[f]);
+        force.push(sp::sadd(a, ia, vxh));
+    }
+    for f in (0..nb).rev() {
+        for &ch in &k.children[f] {
+            force[f] = sp::sadd(a, force[f], force[ch]);
+        }
+    }
+    (0..k.col.len())
+        .map(|j| sp::sdot(a, k.col[j], force[k.col_body[j]]))
         .collect()
 }
 
