@@ -53,7 +53,8 @@ use crate::spatial::{self as sp, Sv};
 /// alternative: it costs fewer operations on a floating base with few joints (`welded` in
 /// models/: 172 operations against 177), where carrying the base's velocity into a body frame
 /// saves nothing. The generator emits whichever form is cheaper per function.
-/// Spatial momentum of every body in the root frame (for the root-frame form): `p = m (v + ω × c)`,
+///
+/// Spatial momentum of every body in the root frame: `p = m (v + ω × c)`,
 /// `L = R (I_body ω_local) + c × p`, so the body's inertia is never rotated.
 pub fn body_momenta_root(model: &Model, a: &mut Arena, k: &Kinematics, bf: &BodyFrames) -> Vec<Sv> {
     (0..model.bodies.len())
