@@ -3,8 +3,9 @@
 //! [`crate::momentum`]), run on symbolic scalars. This is the trace the generator emits; the
 //! §4 trace ([`crate::trace`]) is its independent cross-check.
 //!
-//! The algorithms work in the root frame with primed velocities `v' = Tᵀ v`,
-//! `T = diag(1, R_B, 1)`. The true-velocity quantities follow as `M = T M' Tᵀ`,
+//! The algorithms work in the root frame (CRBA, Coriolis; the vector passes in the bodies'
+//! own frames, with the same meaning, see [`crate::kinematics::local`]) with primed
+//! velocities `v' = Tᵀ v`, `T = diag(1, R_B, 1)`. The true-velocity quantities follow as `M = T M' Tᵀ`,
 //! `C = T (C'_§4 − M' Ω) Tᵀ` with `Ω = diag(0, S(ω_B), 0)`, `G = T G'`, `p = T p'`,
 //! `Cᵀv − G = T (C'_§4ᵀ v' + Ω p') − G` (derivation in [`crate::momentum`]), and
 //! `C v + G = T · RNEA'` with the root acceleration of [`crate::rnea`]. R_B enters only in
@@ -26,9 +27,10 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let merged = crate::tree::merge_welded(model_as_written);
     let model = &merged.model;
     let mut sym = Symbols::new(model);
-    // Without u for M, C, G and C v + G; with it for the momentum and Cᵀv (see
-    // `kinematics::kinematics`).
+    // Without u for M, C, G and C v + G (see `kinematics::kinematics`); the momentum and Cᵀv
+    // need it and run in the bodies' own frames from v' itself.
     let kin = kinematics::kinematics(model, &mut sym, false);
+    // The root-frame form of the momentum and Cᵀv (an alternative) needs the root-frame pass with u.
     let kin_u = kinematics::kinematics(model, &mut sym, true);
     let floating = sym.floating;
     let (nj, nv) = (model.nj(), model.nv());
@@ -51,16 +53,18 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let gp = rnea::gravity_local(model, a, floating, gamma, model.gravity);
     // The root-frame G shares the CoM positions with M and C: cheaper inside a fused function.
     let gp_shared = rnea::gravity(model, a, &kin, &bf, gamma, model.gravity);
-    let h_u = rnea::body_momenta_local(model, a, &kin_u, &bf);
+    let (pp, xp) = momentum::observer_terms(model, a, &sym.theta, &sym.vel_primed, floating);
+    let h_u = momentum::body_momenta_root(model, a, &kin_u, &bf);
     let hc = momentum::composite(model, a, &kin_u, &h_u);
-    let pp = momentum::momentum(a, &kin_u, &hc);
-    let xp = momentum::coriolis_transpose_v(a, &kin_u, &hc, &pp, floating);
+    let pp_root = momentum::momentum(a, &kin_u, &hc);
+    let xp_root = momentum::coriolis_transpose_v(a, &kin_u, &hc, &pp_root, floating);
     // C v by RNEA with u = 0 and no gravity (G is added with its exact ṗ rows).
-    let h = rnea::body_momenta_local(model, a, &kin, &bf);
-    let cv = rnea::bias(model, a, &kin, &own, &h, Sv::ZERO);
+    let cv = rnea::bias_local(model, a, &sym.theta, &kin.vp, floating);
+    let h = momentum::body_momenta_root(model, a, &kin, &bf);
+    let cv_root = rnea::bias(model, a, &kin, &own, &h, Sv::ZERO);
 
     let total_mass = model.total_mass();
-    let (mass, coriolis, momentum);
+    let (mass, coriolis, momentum, momentum_root);
     let (gravity, observer_vector, bias);
     if floating {
         // C = T (C'_§4 − M' Ω) Tᵀ, whose ṗ columns vanish: J_c's ṗ columns are the constant
@@ -86,6 +90,7 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
         mass = m;
         coriolis = rotate_rows(a, &rot, &cp);
         momentum = rotate_vec(a, &rot, &pp);
+        momentum_root = rotate_vec(a, &rot, &pp_root);
     } else {
         for i in 0..nv {
             for j in 0..i {
@@ -95,14 +100,22 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
         mass = mp;
         coriolis = cp;
         momentum = pp;
+        momentum_root = pp_root;
     }
     let g = model.gravity;
     (gravity, observer_vector, bias) = vectors(a, floating, &rot, &gp, &xp, &cv, total_mass, g);
     let (g2, x2, b2) = vectors(a, floating, &rot, &gp_shared, &xp, &cv, total_mass, g);
+    let (_, x3, b3) = vectors(a, floating, &rot, &gp, &xp_root, &cv_root, total_mass, g);
+    let (_, _, b4) = vectors(
+        a, floating, &rot, &gp_shared, &xp_root, &cv_root, total_mass, g,
+    );
     let alt = Alternative {
         gravity: g2,
         observer_vector: x2,
         bias: b2,
+        momentum_root,
+        observer_vector_root: x3,
+        bias_root: [b3, b4],
     };
     let t = Traced {
         arena: sym.arena,
@@ -120,8 +133,9 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     (t, alt)
 }
 
-/// The same G, Cᵀv − G and C v + G from the root-frame G of [`rnea::gravity`] (another DAG
-/// with the same values): the generator emits whichever costs fewer operations per function.
+/// The same G, Cᵀv − G and C v + G from the root-frame G of [`rnea::gravity`], and M v and
+/// Cᵀv − G by the root-frame form of [`momentum`] (other DAGs with the same values): the
+/// generator emits whichever costs fewer operations per function.
 #[derive(Clone, Debug)]
 pub struct Alternative {
     /// G.
@@ -130,6 +144,13 @@ pub struct Alternative {
     pub observer_vector: Vec<Id>,
     /// C v + G.
     pub bias: Vec<Id>,
+    /// M v by the root-frame form of [`momentum`] (the emitted form is the body-frame one).
+    pub momentum_root: Vec<Id>,
+    /// Cᵀ v − G by the root-frame form, with the G of [`rnea::gravity_local`].
+    pub observer_vector_root: Vec<Id>,
+    /// C v + G by the root-frame RNEA ([`rnea::bias`]), with the G of [`rnea::gravity_local`]
+    /// and of [`rnea::gravity`].
+    pub bias_root: [Vec<Id>; 2],
 }
 
 /// G, Cᵀv − G and C v + G of the true velocities from the primed G', C'_§4ᵀv' + Ω p' and C'v'.

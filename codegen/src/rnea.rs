@@ -7,7 +7,10 @@
 //! `−ω_B × u`, which makes the primed-velocity RNEA return the bias of the true velocities
 //! (`u̇ = R_Bᵀ p̈_B − ω_B × u`, so p̈_B = 0 and ω̇_B = 0 give that root acceleration; see
 //! [`crate::recursive`] for the frame change). Body forces `f_b = I_b a_b + V_b ×* I_b V_b`
-//! are summed from the leaves to the root, and `τ'_j = S_jᵀ f_b(j)`.
+//! are summed from the leaves to the root, and `τ'_j = S_jᵀ f_b(j)`. The generator runs it
+//! with u = 0 (C v does not depend on ṗ_B) and without gravity (G is added with its exact ṗ
+//! rows, see [`crate::recursive`]), so `a_0 = 0`, and in the bodies' own frames
+//! ([`bias_local`]), where each body's inertia is a constant.
 //!
 //! G alone needs no recursion over accelerations: with the subtree's mass m_b and first
 //! moment `(m c)_b`, `G'_j = S_jᵀ (g (m c)_b × γ, g m_b γ) = g a_j · (((m c)_b − m_b o_j) × γ)`
@@ -15,7 +18,7 @@
 //! column S_j = (0, a_j): O(N) operations.
 
 use crate::expr::{Arena, Id};
-use crate::kinematics::{BodyFrames, Kinematics};
+use crate::kinematics::{self, BodyFrames, Kinematics};
 use crate::model::{JointKind, Model};
 use crate::spatial::{self as sp, Inertia, Sv, V3};
 
@@ -64,40 +67,9 @@ pub fn gravity(
         .collect()
 }
 
-/// Spatial momentum I V of every body.
-pub fn body_momenta(a: &mut Arena, k: &Kinematics, inertia: &[Inertia]) -> Vec<Sv> {
-    (0..inertia.len())
-        .map(|f| sp::inertia_mul(a, &inertia[f], k.vel[f]))
-        .collect()
-}
-
-/// Spatial momentum of every body from its own frame: `p = m (v + ω × c)`,
-/// `L = R (I_body ω_local) + c × p`, so the body's inertia is never rotated.
-pub fn body_momenta_local(
-    model: &Model,
-    a: &mut Arena,
-    k: &Kinematics,
-    bf: &BodyFrames,
-) -> Vec<Sv> {
-    (0..model.bodies.len())
-        .map(|f| {
-            let w = k.vel[f].top;
-            let c = bf.com[f];
-            let wxc = sp::cross(a, w, c);
-            let cdot = sp::add3(a, k.vel[f].bottom, wxc);
-            let p = sp::scale3(a, bf.mass[f], cdot);
-            let il = sp::nmv(a, &model.bodies[f].inertia, k.omega_local[f]);
-            let lw = sp::mv(a, &k.rot[f], il);
-            let cxp = sp::cross(a, c, p);
-            Sv {
-                top: sp::add3(a, lw, cxp),
-                bottom: p,
-            }
-        })
-        .collect()
-}
-
-/// RNEA with zero joint accelerations from the root acceleration `a0`: S_jᵀ f_b(j) per column.
+/// RNEA with zero joint accelerations from the root acceleration `a0`, in the root frame:
+/// S_jᵀ f_b(j) per column. Kept as an alternative to [`bias_local`]: it is cheaper on tiny
+/// trees (the cart-pole of codegen/tests/models: 4 operations against 14).
 pub fn bias(
     model: &Model,
     a: &mut Arena,
@@ -136,12 +108,16 @@ pub fn bias(
 }
 
 /// G' by the same identity in each joint's own frame, where the joint axis is a constant:
-/// `G'_j = (g γ_j) · (a_j × d_j)`, with γ_j the world's up and d_j the subtree's first mass
+/// `G'_j = γ_j · (a_j × g d_j)`, with γ_j the world's up and d_j the subtree's first mass
 /// moment about the joint's origin, both in the frame just after joint j. γ is carried down
-/// the chain and d up it by one elementary rotation per joint, so a principal axis costs a
+/// the chain and g d up it by one elementary rotation per joint, so a principal axis costs a
 /// few operations per joint (a fixed origin rotation costs one numeric rotation each way, a
-/// prismatic joint shifts d by m q a). The floating base's rows are `(m c)_tree × g γ` (angular) and
-/// `g m γ` (linear, replaced by `g m e3` in the world frame).
+/// prismatic joint shifts d by m q a). Two savings: g is folded into the numeric first moments
+/// (γ itself is never scaled), and a revolute joint's row is formed one frame up, as
+/// `γ_{j−1} · (a_j × E_j g d_j)` (E_j turns about a_j, so `E (a × d) = a × E d`, and `E_j d_j`
+/// is what the parent needs anyway): γ is never carried past a chain's last joint. The
+/// floating base's rows are `g (m c)_tree × γ` (angular) and `g m γ` (linear, replaced by
+/// `g m e3` in the world frame).
 pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g: f64) -> Vec<Id> {
     let nb = model.bodies.len();
     let base = if floating { 6 } else { 0 };
@@ -152,16 +128,15 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
         let v = a.var_id((theta0 + c) as u32);
         (a.sin(v), a.cos(v))
     };
-    let gk = a.constant(g);
-    let gg = sp::scale3(a, gk, gamma);
-    // Forward: g γ in each body frame, and after each joint.
+    // Forward: γ in each body frame, and just before each joint (a prismatic joint turns
+    // nothing, so its γ is the same on both sides).
     let mut gamma_body: Vec<V3> = Vec::with_capacity(nb);
-    let mut gamma_joint: Vec<Vec<V3>> = Vec::with_capacity(nb);
+    let mut gamma_before: Vec<Vec<V3>> = Vec::with_capacity(nb);
     let mut rots: Vec<Vec<sp::M3>> = Vec::with_capacity(nb);
     for body in &model.bodies {
         let mut x = match body.parent {
             Some(p) => gamma_body[p],
-            None => gg,
+            None => gamma,
         };
         if body.rotation != crate::model::IDENTITY {
             x = sp::ntmv(a, &body.rotation, x);
@@ -169,7 +144,8 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
         let mut gj = Vec::new();
         let mut rs = Vec::new();
         for jt in &body.joints {
-            // A prismatic joint turns nothing: γ stays (its entry in `rs` is unused).
+            gj.push(x);
+            // Unused entries (γ past a chain's last joint) are dropped with the dead code.
             let e = match jt.kind {
                 JointKind::Revolute => {
                     let (s, c) = trig(a, jt.coordinate);
@@ -179,21 +155,20 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
                 }
                 JointKind::Prismatic => sp::identity(),
             };
-            gj.push(x);
             rs.push(e);
         }
         gamma_body.push(x);
-        gamma_joint.push(gj);
+        gamma_before.push(gj);
         rots.push(rs);
     }
-    // Backward: first moment of each subtree about its body origin, in its body frame.
+    // Backward: g times the first moment of each subtree about its body origin, body frame.
     let mut mass: Vec<f64> = model.bodies.iter().map(|b| b.mass).collect();
     let mut d: Vec<V3> = model
         .bodies
         .iter()
         .map(|b| {
-            let mc = [b.mass * b.com[0], b.mass * b.com[1], b.mass * b.com[2]];
-            sp::const3(a, mc)
+            let gm = g * b.mass;
+            sp::const3(a, [gm * b.com[0], gm * b.com[1], gm * b.com[2]])
         })
         .collect();
     for f in (0..nb).rev() {
@@ -203,18 +178,18 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
             let ax = sp::const3(a, jt.axis);
             match jt.kind {
                 JointKind::Revolute => {
-                    let axd = sp::cross(a, ax, x);
-                    out[base + jt.coordinate] = sp::dot3(a, gamma_joint[f][k], axd);
                     x = sp::mv(a, &rots[f][k], x);
+                    let axd = sp::cross(a, ax, x);
+                    out[base + jt.coordinate] = sp::dot3(a, gamma_before[f][k], axd);
                 }
                 JointKind::Prismatic => {
                     // S = (0, a): G = m_subtree g γ · a. Before the slide the origin sits
                     // q·a behind, so the first moment about it gains m_subtree q a.
-                    let ga = sp::dot3(a, gamma_joint[f][k], ax);
-                    let mk = a.constant(mass[f]);
-                    out[base + jt.coordinate] = a.mul(mk, ga);
+                    let ga = sp::dot3(a, gamma_before[f][k], ax);
+                    let mg = a.constant(mass[f] * g);
+                    out[base + jt.coordinate] = a.mul(mg, ga);
                     let q = a.var_id((theta0 + jt.coordinate) as u32);
-                    let mq = a.mul(mk, q);
+                    let mq = a.mul(mg, q);
                     let shift = sp::scale3(a, mq, ax);
                     x = sp::add3(a, x, shift);
                 }
@@ -226,19 +201,71 @@ pub fn gravity_local(model: &Model, a: &mut Arena, floating: bool, gamma: V3, g:
                 x = sp::nmv(a, &body.rotation, x);
             }
             let o = body.origin;
-            let mo = sp::const3(a, [mass[f] * o[0], mass[f] * o[1], mass[f] * o[2]]);
+            let gm = g * mass[f];
+            let mo = sp::const3(a, [gm * o[0], gm * o[1], gm * o[2]]);
             let moved = sp::add3(a, x, mo);
             d[p] = sp::add3(a, d[p], moved);
             mass[p] += mass[f];
         }
     }
     if floating {
-        let t = sp::cross(a, d[0], gg);
+        let t = sp::cross(a, d[0], gamma);
         out[..3].copy_from_slice(&t);
         let mg = a.constant(mass[0] * g);
         for i in 0..3 {
             out[3 + i] = a.mul(mg, gamma[i]);
         }
+    }
+    out
+}
+
+/// C'v' (RNEA with zero joint accelerations and a zero root acceleration, see the module
+/// docs) in the bodies' own frames: each body's constant spatial inertia about its origin, the accelerations and forces
+/// carried between frames by the transforms of [`kinematics::LocalKinematics`], and
+/// `τ'_j = S_jᵀ f` formed in the frame of joint j, where S_j is a constant. The pairing is the
+/// same number in every frame, so the rows are those of the root-frame recursion the module
+/// docs describe; the body inertias are never rotated (Aerobat's `bias`: 1,340 operations in
+/// the root frame, 830 here).
+pub fn bias_local(
+    model: &Model,
+    a: &mut Arena,
+    theta: &[Id],
+    vp: &[Id],
+    floating: bool,
+) -> Vec<Id> {
+    let nb = model.bodies.len();
+    let base = if floating { 6 } else { 0 };
+    let lk = kinematics::local(model, a, theta, vp, floating);
+    let mut acc: Vec<Sv> = Vec::with_capacity(nb);
+    let mut force: Vec<Sv> = Vec::with_capacity(nb);
+    for (f, body) in model.bodies.iter().enumerate() {
+        let x = match body.parent {
+            Some(p) => kinematics::acceleration_local(model, a, theta, &lk, f, acc[p]),
+            None => Sv::ZERO,
+        };
+        let ia = kinematics::inertia_mul_local(a, body, x);
+        let h = kinematics::inertia_mul_local(a, body, lk.body_vel[f]);
+        let vxh = sp::cross_force(a, lk.body_vel[f], h);
+        acc.push(x);
+        force.push(sp::sadd(a, ia, vxh));
+    }
+    let mut out = vec![crate::expr::ZERO; model.nv()];
+    for f in (0..nb).rev() {
+        let Some(parent) = model.bodies[f].parent else {
+            continue;
+        };
+        let mut h = force[f];
+        for (k, jt) in model.bodies[f].joints.iter().enumerate().rev() {
+            let s = kinematics::local_column(a, jt);
+            out[base + jt.coordinate] = sp::sdot(a, s, h);
+            h = lk.force_through_joint(a, theta, f, k, h, jt);
+        }
+        h = kinematics::force_to_parent(a, &model.bodies[f], h);
+        force[parent] = sp::sadd(a, force[parent], h);
+    }
+    if floating {
+        out[..3].copy_from_slice(&force[0].top);
+        out[3..6].copy_from_slice(&force[0].bottom);
     }
     out
 }
