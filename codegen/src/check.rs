@@ -123,24 +123,7 @@ pub fn random_rotation(rng: &mut Rng) -> [[f64; 3]; 3] {
             break;
         }
     }
-    let [w, x, y, z] = q;
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
+    crate::model::quaternion_matrix(q)
 }
 
 /// Variable values of one random state, in the traced variable order.
