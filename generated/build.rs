@@ -8,17 +8,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// Names that would collide with the crate's own items.
-const RESERVED: &[&str] = &[
-    "nalgebra",
-    "models",
-    "model",
-    "sin_cos",
-    "write_matrix",
-    "write_vector",
-    "model_file",
-];
-
 fn write_if_changed(path: &Path, content: &str) -> Result<(), String> {
     if std::fs::read_to_string(path).ok().as_deref() == Some(content) {
         return Ok(());
@@ -59,7 +48,7 @@ fn run() -> Result<(), String> {
         for w in &model.warnings {
             println!("cargo:warning={w}");
         }
-        if RESERVED.contains(&model.name.as_str()) {
+        if codegen::model::RESERVED_MODEL_NAMES.contains(&model.name.as_str()) {
             return Err(format!(
                 "{}: field 'name': '{}' is reserved in the generated crate; choose another model name",
                 path.display(),

@@ -297,6 +297,22 @@ const RUST_KEYWORDS: &[&str] = &[
     "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "union", "core", "std",
 ];
 
+/// Model names that would collide with the items of the `generated` crate, where each model
+/// becomes a module (`generated::NAME`); the build and `aerobat import --name` refuse them.
+pub const RESERVED_MODEL_NAMES: &[&str] = &[
+    "nalgebra",
+    "models",
+    "model",
+    "sin_cos",
+    "write_matrix",
+    "write_vector",
+    "model_file",
+    "Dynamics",
+    "ModelEntry",
+    "FloatingConfig",
+    "FixedConfig",
+];
+
 /// True when `name` is a plain ASCII identifier that is safe to splice into generated Rust.
 pub fn is_safe_identifier(name: &str) -> bool {
     let mut chars = name.chars();

@@ -165,6 +165,16 @@ pub fn import(text: &str, file: &str, options: &Options) -> Result<Imported, Urd
         ));
     }
     if let Some(name) = &options.name
+        && model::RESERVED_MODEL_NAMES.contains(&name.as_str())
+    {
+        return Err(at_start(
+            "--name",
+            format!(
+                "'{name}' is reserved in the generated crate (it holds items of that name); choose another model name"
+            ),
+        ));
+    }
+    if let Some(name) = &options.name
         && !model::is_safe_identifier(name)
     {
         return Err(at_start(

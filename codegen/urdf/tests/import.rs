@@ -467,6 +467,17 @@ fn a_floating_base_needs_a_root_with_mass_and_limits_are_bounded() {
         e.to_string().contains("'fn' is not a safe identifier"),
         "{e}"
     );
+    // A name the generated crate already uses would only fail later, in the build.
+    let e = import(
+        &text,
+        "f.urdf",
+        &Options {
+            name: Some("Dynamics".into()),
+            ..Options::new(Base::Fixed)
+        },
+    )
+    .expect_err("reserved name");
+    assert!(e.to_string().contains("'Dynamics' is reserved"), "{e}");
 }
 
 #[test]
