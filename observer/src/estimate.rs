@@ -469,6 +469,8 @@ pub struct CopFit {
     kin: Kinematics,
     frames: Frames,
     sides: Vec<Side>,
+    /// Scratch for [`CopFit::fit`] (kept so that a fit per sample does not allocate).
+    per_side: Vec<Vector3<f64>>,
 }
 
 impl CopFit {
@@ -480,6 +482,7 @@ impl CopFit {
             frames: kin.frames(),
             kin,
             sides,
+            per_side: Vec::new(),
         })
     }
 
@@ -519,7 +522,8 @@ impl CopFit {
     }
 
     /// Total force (world) of the per-side least-squares fit to the joint torques `tau_joints`
-    /// (one per coordinate) at configuration (R_B, p_B, θ) and velocity v.
+    /// (one per coordinate) at configuration (R_B, p_B, θ) and velocity v: the sum of
+    /// [`CopFit::fit_sides`], in side order.
     pub fn fit(
         &mut self,
         rotation: &Matrix3<f64>,
@@ -528,12 +532,13 @@ impl CopFit {
         v: &[f64],
         tau_joints: &[f64],
     ) -> Vector3<f64> {
-        self.kin
-            .update(&mut self.frames, rotation, position, joints, v);
+        let mut per_side = std::mem::take(&mut self.per_side);
+        self.fit_sides(rotation, position, joints, v, tau_joints, &mut per_side);
         let mut total = Vector3::zeros();
-        for s in &self.sides {
-            total += fit_side(&self.kin, &self.frames, s, tau_joints);
+        for f in &per_side {
+            total += f;
         }
+        self.per_side = per_side;
         total
     }
 }

@@ -39,17 +39,27 @@ pub enum Error {
     Invalid(String),
 }
 
-impl From<String> for Error {
-    fn from(s: String) -> Self {
-        Error::Invalid(s)
-    }
+/// Implements `From<String>` and `From<&str>` for an error enum with an `Invalid(String)`
+/// variant (the message in words), so that `?` lifts a described failure into it: one copy for
+/// this crate's [`Error`] and the simulator's.
+#[macro_export]
+macro_rules! error_from_text {
+    ($error:ty) => {
+        impl From<String> for $error {
+            fn from(s: String) -> Self {
+                Self::Invalid(s)
+            }
+        }
+
+        impl From<&str> for $error {
+            fn from(s: &str) -> Self {
+                Self::Invalid(s.to_string())
+            }
+        }
+    };
 }
 
-impl From<&str> for Error {
-    fn from(s: &str) -> Self {
-        Error::Invalid(s.to_string())
-    }
-}
+error_from_text!(Error);
 
 /// The Aerobat model file that `generated::aerobat` was compiled from, embedded by
 /// `generated`'s build script (so that nothing looks for the models directory at run time, and

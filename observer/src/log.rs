@@ -208,15 +208,12 @@ impl Log {
                 "duplicate column name".into(),
             ));
         }
-        if !self.columns.is_empty() && values.len() != self.len {
-            return Err(LogError::new(
-                MEMORY,
-                None,
-                Some(name),
-                format!("has {} values, expected {}", values.len(), self.len),
-            ));
-        }
-        check_column(name, &values, MEMORY)?;
+        let len = if self.columns.is_empty() {
+            values.len()
+        } else {
+            self.len
+        };
+        check_values(name, &values, len)?;
         self.len = values.len();
         self.index.insert(name.to_string(), self.columns.len());
         self.columns.push(name.to_string());
@@ -230,15 +227,7 @@ impl Log {
         let i = *self.index.get(name).ok_or_else(|| {
             LogError::new(MEMORY, None, Some(name), "no such column to replace".into())
         })?;
-        if values.len() != self.len {
-            return Err(LogError::new(
-                MEMORY,
-                None,
-                Some(name),
-                format!("has {} values, expected {}", values.len(), self.len),
-            ));
-        }
-        check_column(name, &values, MEMORY)?;
+        check_values(name, &values, self.len)?;
         self.data[i] = values;
         Ok(())
     }
@@ -427,6 +416,19 @@ fn check_name(name: &str, file: &str, line: Option<usize>) -> Result<(), LogErro
         ));
     }
     Ok(())
+}
+
+/// The checks of a column set in memory: `len` values, finite, `t` increasing.
+fn check_values(name: &str, values: &[f64], len: usize) -> Result<(), LogError> {
+    if values.len() != len {
+        return Err(LogError::new(
+            MEMORY,
+            None,
+            Some(name),
+            format!("has {} values, expected {len}", values.len()),
+        ));
+    }
+    check_column(name, values, MEMORY)
 }
 
 fn check_column(name: &str, col: &[f64], file: &str) -> Result<(), LogError> {

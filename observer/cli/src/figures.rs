@@ -99,6 +99,43 @@ pub fn force_figure(path: &Path, axis_label: &str, data: &FigureData) -> Result<
 
 /// Renders the force figure to an SVG string (see [`force_figure`]).
 pub fn render_force_figure(axis_label: &str, data: &FigureData) -> Result<String, String> {
+    let series: Vec<(&str, &Vec<f64>, RGBColor)> = [
+        (&data.labels.measured, &data.measured, MEASURED_COLOR),
+        (&data.labels.observer, &data.observer, OBSERVER_COLOR),
+        (&data.labels.regression, &data.regression, REGRESSION_COLOR),
+    ]
+    .into_iter()
+    .filter_map(|(label, values, color)| values.as_ref().map(|v| (label.as_str(), v, color)))
+    .collect();
+    render_series(axis_label, data, &series)
+}
+
+/// Renders a figure with any number of series (label, values, colour) over `data.x_percent`
+/// (the three fixed series of `data` are ignored), writing it to `path` atomically; used by
+/// the scenario figure that shows every estimator.
+pub fn series_figure(
+    path: &Path,
+    axis_label: &str,
+    data: &FigureData,
+    series: &[(&str, &Vec<f64>, RGBColor)],
+) -> Result<(), FigureError> {
+    let file = path.display().to_string();
+    let fail = |message: String| FigureError {
+        file: file.clone(),
+        message,
+    };
+    let svg = render_series(axis_label, data, series).map_err(fail)?;
+    observer::log::write_atomic(path, svg.as_bytes())
+        .map_err(|e| fail(format!("cannot write: {e}")))
+}
+
+/// Checks `series` against `data.x_percent` and renders them to an SVG string: the one
+/// renderer behind [`render_force_figure`] and [`series_figure`].
+fn render_series(
+    axis_label: &str,
+    data: &FigureData,
+    series: &[(&str, &Vec<f64>, RGBColor)],
+) -> Result<String, String> {
     let x = &data.x_percent;
     if x.is_empty() {
         return Err("no samples to plot".into());
@@ -109,15 +146,7 @@ pub fn render_force_figure(axis_label: &str, data: &FigureData) -> Result<String
     if x.windows(2).any(|w| w[1] < w[0]) {
         return Err("x_percent must be non-decreasing".into());
     }
-    let series: Vec<(&str, &Vec<f64>, RGBColor)> = [
-        (&data.labels.measured, &data.measured, MEASURED_COLOR),
-        (&data.labels.observer, &data.observer, OBSERVER_COLOR),
-        (&data.labels.regression, &data.regression, REGRESSION_COLOR),
-    ]
-    .into_iter()
-    .filter_map(|(label, values, color)| values.as_ref().map(|v| (label.as_str(), v, color)))
-    .collect();
-    for (label, values, _) in &series {
+    for (label, values, _) in series {
         if values.len() != x.len() {
             return Err(format!(
                 "series '{label}' has {} values, x_percent has {}",
@@ -145,60 +174,11 @@ pub fn render_force_figure(axis_label: &str, data: &FigureData) -> Result<String
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        draw(&root, &title, axis_label, data, &series, (x0, x1), (y0, y1))
+        draw(&root, &title, axis_label, data, series, (x0, x1), (y0, y1))
             .map_err(|e| format!("cannot draw: {e}"))?;
         root.present().map_err(|e| format!("cannot draw: {e}"))?;
     }
     Ok(svg)
-}
-
-/// Renders a figure with any number of series (label, values, colour) over `data.x_percent`
-/// (the three fixed series of `data` are ignored), writing it to `path` atomically; used by
-/// the scenario figure that shows every estimator.
-pub fn series_figure(
-    path: &Path,
-    axis_label: &str,
-    data: &FigureData,
-    series: &[(&str, &Vec<f64>, RGBColor)],
-) -> Result<(), FigureError> {
-    let file = path.display().to_string();
-    let fail = |message: String| FigureError {
-        file: file.clone(),
-        message,
-    };
-    let x = &data.x_percent;
-    if x.is_empty() || x.iter().any(|v| !v.is_finite()) || x.windows(2).any(|w| w[1] < w[0]) {
-        return Err(fail(
-            "x_percent must be non-empty, finite and non-decreasing".into(),
-        ));
-    }
-    for (label, values, _) in series {
-        if values.len() != x.len() || values.iter().any(|v| !v.is_finite()) {
-            return Err(fail(format!(
-                "series '{label}' must have {} finite values",
-                x.len()
-            )));
-        }
-    }
-    let (x0, x1) = (
-        (x[0].min(0.0) / 10.0).floor() * 10.0,
-        ((x[x.len() - 1].max(0.0) / 10.0).ceil() * 10.0).max(10.0),
-    );
-    let (y0, y1) = y_range(series.iter().flat_map(|(_, v, _)| v.iter().copied()));
-    let title = data
-        .title
-        .clone()
-        .unwrap_or_else(|| format!("{axis_label} over two wingbeats"));
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        draw(&root, &title, axis_label, data, series, (x0, x1), (y0, y1))
-            .map_err(|e| fail(format!("cannot draw: {e}")))?;
-        root.present()
-            .map_err(|e| fail(format!("cannot draw: {e}")))?;
-    }
-    observer::log::write_atomic(path, svg.as_bytes())
-        .map_err(|e| fail(format!("cannot write: {e}")))
 }
 
 /// The y range covering all values with a 5 % margin (a unit-free fallback when flat or empty).

@@ -194,12 +194,9 @@ pub fn log_path(dir: &Path, entry: &ManifestEntry) -> PathBuf {
 }
 
 /// The true aerodynamic force of a synthetic log (`aero_fx`, `aero_fy`, `aero_fz`), for
-/// evaluation only.
+/// evaluation only ([`sim::truth_force`]).
 pub fn truth_target(log: &Log) -> Result<Vec<[f64; 3]>, Error> {
-    let fx = log.require("aero_fx")?;
-    let fy = log.require("aero_fy")?;
-    let fz = log.require("aero_fz")?;
-    Ok((0..log.len()).map(|i| [fx[i], fy[i], fz[i]]).collect())
+    Ok(sim::truth_force(log)?)
 }
 
 /// Reads each listed condition's log (in parallel, one log in memory per worker), computes its

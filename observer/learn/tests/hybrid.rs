@@ -2,7 +2,6 @@
 //! regression on a scenario it was not trained on, and trains deterministically per seed on a
 //! split by condition. The scenarios' own physics is tested in `sim` (tests/scenario.rs).
 
-use generated::aerobat::Model as A;
 use learn::hybrid::{self, Head, Hybrid, HybridConfig, HybridInputs, InputGroups, TrainingLog};
 use learn::{
     Dataset, FeatureSet, Preset, Sampling, TrainConfig, features_from_log, split_conditions,
@@ -11,21 +10,14 @@ use learn::{
 use observer::estimate::{self, Mode, Options};
 use observer::log::Log;
 use sim::scenario::Scenario;
-use sim::sensors::SensorConfig;
-use sim::{Condition, SimOptions, aerobat_model, simulate_scenario_log};
+use sim::{Condition, simulate_aerobat_scenario};
 use std::sync::OnceLock;
 
 /// Seconds per simulated condition (short: the tests must take seconds).
 const SECONDS: f64 = 0.8;
 
 fn simulate(cond: Condition, stream: u64, scenario: &Scenario) -> Log {
-    let model = aerobat_model().unwrap();
-    let opts = SimOptions {
-        seconds: SECONDS,
-        ..Default::default()
-    };
-    let sensors = SensorConfig::from_model(&model).unwrap();
-    simulate_scenario_log::<A, 8, 14>(&model, &cond, &opts, &sensors, stream, scenario).unwrap()
+    simulate_aerobat_scenario(&cond, SECONDS, stream, scenario).unwrap()
 }
 
 /// A small nominal grid: (id, log).

@@ -43,7 +43,8 @@ pub use rbd::kinematics;
 
 pub use rig::{
     GenerateOptions, Grid, Manifest, ManifestEntry, RigConfig, aerobat_model, generate_grid,
-    generate_grid_with, log_columns, simulate_log, simulate_scenario_log,
+    generate_grid_with, log_columns, simulate_aerobat_scenario, simulate_log,
+    simulate_scenario_log, truth_force,
 };
 
 use crate::aero::{Aero, AeroData, Wrench};
@@ -243,17 +244,7 @@ pub enum Error {
     Invalid(String),
 }
 
-impl From<String> for Error {
-    fn from(s: String) -> Self {
-        Error::Invalid(s)
-    }
-}
-
-impl From<&str> for Error {
-    fn from(s: &str) -> Self {
-        Error::Invalid(s.to_string())
-    }
-}
+observer::error_from_text!(Error);
 
 /// The rig simulator for the compiled model `D` (NV = 6 + NJ, floating base).
 pub struct Simulator<D, const NJ: usize, const NV: usize> {

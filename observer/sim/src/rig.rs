@@ -6,7 +6,7 @@ use super::{Condition, Error, RigKind, SimOptions, Simulator, SineGait};
 use crate::sensors::{JointEncoders, SensorConfig, rng};
 use generated::{Dynamics, FloatingConfig};
 use model::Model;
-use observer::log::{Log, TRUTH_COLUMNS, required_columns};
+use observer::log::{Log, LogError, TRUTH_COLUMNS, required_columns};
 use observer::progress::Progress;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -81,6 +81,34 @@ where
     D: Dynamics<NV, Config = FloatingConfig<NJ>>,
 {
     simulate_scenario_log::<D, NJ, NV>(model, cond, opts, sensors, stream, &Scenario::Nominal)
+}
+
+/// [`simulate_scenario_log`] of the embedded Aerobat model for `seconds`, with the default
+/// options and the model's sensors: the short logs the tests and examples simulate.
+pub fn simulate_aerobat_scenario(
+    cond: &Condition,
+    seconds: f64,
+    stream: u64,
+    scenario: &Scenario,
+) -> Result<Log, Error> {
+    let model = aerobat_model()?;
+    let opts = SimOptions {
+        seconds,
+        ..Default::default()
+    };
+    let sensors = SensorConfig::from_model(&model)?;
+    simulate_scenario_log::<generated::aerobat::Model, 8, 14>(
+        &model, cond, &opts, &sensors, stream, scenario,
+    )
+}
+
+/// The true aerodynamic force of a synthetic log (its `aero_fx`, `aero_fy`, `aero_fz`
+/// columns, world frame), one per sample: for evaluation only.
+pub fn truth_force(log: &Log) -> Result<Vec<[f64; 3]>, LogError> {
+    let fx = log.require(TRUTH_COLUMNS[0])?;
+    let fy = log.require(TRUTH_COLUMNS[1])?;
+    let fz = log.require(TRUTH_COLUMNS[2])?;
+    Ok((0..log.len()).map(|i| [fx[i], fy[i], fz[i]]).collect())
 }
 
 /// [`simulate_log`] in an off-grid [`Scenario`]: the simulator runs the scenario's model and

@@ -9,28 +9,13 @@ use nalgebra::{DVector, Matrix3, SVector, Vector3};
 use observer::log::Log;
 use rbd::reference::{Data, Reference, State};
 use sim::scenario::Scenario;
-use sim::sensors::SensorConfig;
-use sim::{Condition, SimOptions, aerobat_model, simulate_scenario_log};
+use sim::{Condition, aerobat_model, simulate_aerobat_scenario, truth_force};
 
 /// Seconds per simulated condition (short: the tests must take seconds).
 const SECONDS: f64 = 0.8;
 
 fn simulate(cond: Condition, stream: u64, scenario: &Scenario) -> Log {
-    let model = aerobat_model().unwrap();
-    let opts = SimOptions {
-        seconds: SECONDS,
-        ..Default::default()
-    };
-    let sensors = SensorConfig::from_model(&model).unwrap();
-    simulate_scenario_log::<A, 8, 14>(&model, &cond, &opts, &sensors, stream, scenario).unwrap()
-}
-
-/// The logged true aerodynamic force, one per sample.
-fn truth_target(log: &Log) -> Result<Vec<[f64; 3]>, Box<dyn std::error::Error>> {
-    let fx = log.require("aero_fx")?;
-    let fy = log.require("aero_fy")?;
-    let fz = log.require("aero_fz")?;
-    Ok((0..log.len()).map(|i| [fx[i], fy[i], fz[i]]).collect())
+    simulate_aerobat_scenario(&cond, SECONDS, stream, scenario).unwrap()
 }
 
 #[test]
@@ -44,10 +29,7 @@ fn scenario_logs_keep_the_nominal_wind_and_the_damage_breaks_the_symmetry() {
     assert!(gust.require("wind_mps").unwrap().iter().all(|&w| w == 1.25));
     let nominal = simulate(cond, 5, &Scenario::Nominal);
     // The true force differs (the air is not what the anemometer says)…
-    let (g, n) = (
-        truth_target(&gust).unwrap(),
-        truth_target(&nominal).unwrap(),
-    );
+    let (g, n) = (truth_force(&gust).unwrap(), truth_force(&nominal).unwrap());
     let gap = g
         .iter()
         .zip(&n)
@@ -55,7 +37,7 @@ fn scenario_logs_keep_the_nominal_wind_and_the_damage_breaks_the_symmetry() {
         .fold(0.0, f64::max);
     assert!(gap > 1e-3, "gust changes Fx by {gap}");
     // …and the damaged wing makes Fy non-zero (RMS well above the symmetric rig's 1e-18 N).
-    let d = truth_target(&simulate(cond, 5, &Scenario::DAMAGED_WING)).unwrap();
+    let d = truth_force(&simulate(cond, 5, &Scenario::DAMAGED_WING)).unwrap();
     let fy = (d.iter().map(|f| f[1] * f[1]).sum::<f64>() / d.len() as f64).sqrt();
     let fz = (d.iter().map(|f| f[2] * f[2]).sum::<f64>() / d.len() as f64).sqrt();
     assert!(fy > 0.03 * fz, "Fy RMS {fy} vs Fz RMS {fz}");
