@@ -7,6 +7,8 @@ use codegen::model;
 use codegen::trace::trace;
 use std::path::PathBuf;
 
+include!("../../tests/support/double_pendulum.rs");
+
 fn load(name: &str) -> model::Model {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.json"));
     model::load(&p).expect("shipped model is valid")
@@ -68,30 +70,24 @@ fn checker_refuses_a_wrong_coriolis_matrix() {
 fn double_pendulum_closed_form() {
     let m = load("double_pendulum");
     let t = trace(&m);
-    let (m1, m2) = (m.bodies[1].mass, m.bodies[2].mass);
-    let (lc1, lc2, l1) = (
-        m.bodies[1].com[0],
-        m.bodies[2].com[0],
-        m.bodies[2].origin[0],
-    );
-    let (i1, i2) = (m.bodies[1].inertia[1][1], m.bodies[2].inertia[1][1]);
-    let g = m.gravity;
+    let p = DoublePendulum {
+        m1: m.bodies[1].mass,
+        m2: m.bodies[2].mass,
+        lc1: m.bodies[1].com[0],
+        lc2: m.bodies[2].com[0],
+        l1: m.bodies[2].origin[0],
+        i1: m.bodies[1].inertia[1][1],
+        i2: m.bodies[2].inertia[1][1],
+        g: m.gravity,
+    };
     let mut rng = check::Rng::new(7);
     for _ in 0..50 {
         let q = [rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)];
         let qd = [rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)];
         let x = state_vars(&t, &I3, &[0.0; 3], &q, &qd).expect("lengths");
         let v = evaluate(&t, &x);
-        let c2 = q[1].cos();
-        let m11 = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2) + i2;
-        let m12 = m2 * (lc2 * lc2 + l1 * lc2 * c2) + i2;
-        let m22 = m2 * lc2 * lc2 + i2;
-        let h = -m2 * l1 * lc2 * q[1].sin();
-        let c = [[h * qd[1], h * (qd[0] + qd[1])], [-h * qd[0], 0.0]];
-        // U = m g z with z = −lc sin(angle) for a rotation about +y.
-        let g1 = -(m1 * lc1 + m2 * l1) * g * q[0].cos() - m2 * g * lc2 * (q[0] + q[1]).cos();
-        let g2 = -m2 * g * lc2 * (q[0] + q[1]).cos();
-        let mm = [[m11, m12], [m12, m22]];
+        let (mm, c, [g1, g2]) = p.closed_form(q, qd);
+        let m11 = mm[0][0];
         for i in 0..2 {
             for j in 0..2 {
                 close(v.mass[i][j], mm[i][j], m11, "M");

@@ -7,6 +7,8 @@ use codegen::trace::trace;
 use generated::ModelEntry;
 use std::path::PathBuf;
 
+include!("../../tests/support/double_pendulum.rs");
+
 fn model_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.json"))
 }
@@ -88,7 +90,16 @@ fn compiled_code_matches_the_interpreter() {
 fn double_pendulum_closed_form_compiled() {
     use generated::double_pendulum as dp;
     // Values from models/double_pendulum.json, written out independently here.
-    let (m1, m2, lc1, lc2, l1, i1, i2, g) = (1.5, 0.8, 0.35, 0.25, 0.7, 0.08, 0.03, 9.81);
+    let p = DoublePendulum {
+        m1: 1.5,
+        m2: 0.8,
+        lc1: 0.35,
+        lc2: 0.25,
+        l1: 0.7,
+        i1: 0.08,
+        i2: 0.03,
+        g: 9.81,
+    };
     for k in 0..20 {
         let q = [0.3 * k as f64 - 2.0, 1.1 - 0.17 * k as f64];
         let qd = [0.5 - 0.1 * k as f64, 0.05 * k as f64];
@@ -97,15 +108,7 @@ fn double_pendulum_closed_form_compiled() {
         let mm = dp::mass_matrix(&cfg);
         let cc = dp::coriolis_matrix(&cfg, &v);
         let gg = dp::gravity(&cfg);
-        let c2 = q[1].cos();
-        let m11 = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2) + i2;
-        let m12 = m2 * (lc2 * lc2 + l1 * lc2 * c2) + i2;
-        let m22 = m2 * lc2 * lc2 + i2;
-        let h = -m2 * l1 * lc2 * q[1].sin();
-        let c = [[h * qd[1], h * (qd[0] + qd[1])], [-h * qd[0], 0.0]];
-        let g1 = -(m1 * lc1 + m2 * l1) * g * q[0].cos() - m2 * g * lc2 * (q[0] + q[1]).cos();
-        let g2 = -m2 * g * lc2 * (q[0] + q[1]).cos();
-        let expect_m = [[m11, m12], [m12, m22]];
+        let (expect_m, c, [g1, g2]) = p.closed_form(q, qd);
         for i in 0..2 {
             for j in 0..2 {
                 assert!((mm[(i, j)] - expect_m[i][j]).abs() < 1e-12, "M{i}{j}");

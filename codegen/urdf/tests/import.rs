@@ -5,18 +5,7 @@ use model::{Base, Model};
 use std::path::PathBuf;
 use urdf_io::{Level, Options, export, import};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// The fixtures, how models/ imports them, and their model names.
-const FIXTURES: &[(&str, Base)] = &[
-    ("double_pendulum", Base::Fixed),
-    ("quadruped", Base::Floating),
-    ("cart_pole", Base::Fixed),
-    ("fixed_merge", Base::Fixed),
-    ("mimic", Base::Fixed),
-];
+include!("../../../tests/support/urdf_fixtures.rs");
 
 fn import_fixture(name: &str, base: Base) -> urdf_io::Imported {
     let file = format!("tests/urdf/{name}.urdf");

@@ -9,17 +9,7 @@ use rbd::reference::{Data, Reference, State};
 use std::path::PathBuf;
 use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-const FIXTURES: &[(&str, Base)] = &[
-    ("double_pendulum", Base::Fixed),
-    ("quadruped", Base::Floating),
-    ("cart_pole", Base::Fixed),
-    ("fixed_merge", Base::Fixed),
-    ("mimic", Base::Fixed),
-];
+include!("../../../tests/support/urdf_fixtures.rs");
 
 fn random_state(m: &Model, rng: &mut ChaCha8Rng) -> (State, DVector<f64>) {
     let phi = Vector3::from_fn(|_, _| rng.random_range(-2.0..2.0));
