@@ -356,8 +356,35 @@ fn outputs<'py>(
     }
 }
 
-#[pymethods]
-impl PyModel {
+/// The `#[pymethods]` of [`PyModel`]: the hand-written methods (in braces), then one method
+/// per kernel, all alike (`(*state, out = None)`, dispatched by [`PyModel::call`]), written
+/// once here. One block, because pyo3 takes one `#[pymethods]` impl per class.
+macro_rules! model_methods {
+    (
+        { $($methods:tt)* }
+        $( $(#[doc = $doc:literal])* fn $name:ident => $function:expr; )*
+    ) => {
+        #[pymethods]
+        impl PyModel {
+            $($methods)*
+            $(
+                $(#[doc = $doc])*
+                #[pyo3(signature = (*state, out = None))]
+                fn $name<'py>(
+                    &self,
+                    py: Python<'py>,
+                    state: &Bound<'py, PyTuple>,
+                    out: Option<&Bound<'py, PyAny>>,
+                ) -> PyResult<Bound<'py, PyAny>> {
+                    self.call(py, $function, state, out)
+                }
+            )*
+        }
+    };
+}
+
+model_methods! {
+{
     /// Opens compiled model `name`; ValueError lists the available ones.
     #[new]
     fn new(name: &str) -> PyResult<Self> {
@@ -440,88 +467,6 @@ impl PyModel {
         )
     }
 
-    /// Mass matrix M(q): `mass_matrix(R, p, theta)` or `mass_matrix(theta)`; (nv, nv).
-    ///
-    /// Every method takes `out=`: an existing array (a tuple of three for
-    /// `mass_coriolis_gravity`) of the result's shape, float64, C-contiguous and writeable,
-    /// that receives the result and is returned (numpy's convention; it saves the allocation
-    /// and the fresh memory of a new result).
-    #[pyo3(signature = (*state, out = None))]
-    fn mass_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::MassMatrix, state, out)
-    }
-
-    /// Coriolis matrix C(q, v), with Ṁ = C + Cᵀ; (nv, nv).
-    #[pyo3(signature = (*state, out = None))]
-    fn coriolis_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::CoriolisMatrix, state, out)
-    }
-
-    /// Generalized gravity G(q): `gravity(R, p, theta)` or `gravity(theta)`; (nv,).
-    #[pyo3(signature = (*state, out = None))]
-    fn gravity<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Gravity, state, out)
-    }
-
-    /// Bias forces C(q, v) v + G(q); (nv,).
-    #[pyo3(signature = (*state, out = None))]
-    fn bias<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Bias, state, out)
-    }
-
-    /// Generalized momentum M(q) v; (nv,).
-    #[pyo3(signature = (*state, out = None))]
-    fn momentum<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Momentum, state, out)
-    }
-
-    /// The momentum observer's drift term Cᵀ(q, v) v − G(q); (nv,).
-    #[pyo3(signature = (*state, out = None))]
-    fn observer_vector<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::ObserverVector, state, out)
-    }
-
-    /// `(M, C, G)` in one fused pass, sharing the kinematics the three have in common.
-    #[pyo3(signature = (*state, out = None))]
-    fn mass_coriolis_gravity<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::MassCoriolisGravity, state, out)
-    }
-
     /// Benchmark support: times `reps` runs of the plain Rust loop over the same (batched)
     /// states, `states.iter().map(mass_coriolis_gravity).collect::<Vec<_>>()`, and returns
     /// each run's seconds. The states are validated as `mass_coriolis_gravity` validates them.
@@ -559,6 +504,26 @@ impl PyModel {
         })
         .map_err(value_error)
     }
+}
+    /// Mass matrix M(q): `mass_matrix(R, p, theta)` or `mass_matrix(theta)`; (nv, nv).
+    ///
+    /// Every method takes `out=`: an existing array (a tuple of three for
+    /// `mass_coriolis_gravity`) of the result's shape, float64, C-contiguous and writeable,
+    /// that receives the result and is returned (numpy's convention; it saves the allocation
+    /// and the fresh memory of a new result).
+    fn mass_matrix => Function::MassMatrix;
+    /// Coriolis matrix C(q, v), with Ṁ = C + Cᵀ; (nv, nv).
+    fn coriolis_matrix => Function::CoriolisMatrix;
+    /// Generalized gravity G(q): `gravity(R, p, theta)` or `gravity(theta)`; (nv,).
+    fn gravity => Function::Gravity;
+    /// Bias forces C(q, v) v + G(q); (nv,).
+    fn bias => Function::Bias;
+    /// Generalized momentum M(q) v; (nv,).
+    fn momentum => Function::Momentum;
+    /// The momentum observer's drift term Cᵀ(q, v) v − G(q); (nv,).
+    fn observer_vector => Function::ObserverVector;
+    /// `(M, C, G)` in one fused pass, sharing the kinematics the three have in common.
+    fn mass_coriolis_gravity => Function::MassCoriolisGravity;
 }
 
 fn model_names() -> Vec<&'static str> {
