@@ -85,6 +85,38 @@ fn borrow<'py>(
         .map_err(|e| value_error(format!("field '{field}': {e}")))
 }
 
+/// Borrows each checked array of a call for reading ([`borrow`]), named by its field.
+fn borrow_all<'py>(
+    arrays: &[&Bound<'py, PyArrayDyn<f64>>],
+    names: &[&str],
+) -> PyResult<Vec<PyReadonlyArrayDyn<'py, f64>>> {
+    arrays
+        .iter()
+        .zip(names)
+        .map(|(a, name)| borrow(a, name))
+        .collect()
+}
+
+/// The borrowed arrays as the kernels' inputs: each one's shape and C-order values.
+fn inputs<'a>(
+    borrowed: &'a [PyReadonlyArrayDyn<'_, f64>],
+    names: &[&str],
+) -> PyResult<Vec<Input<'a>>> {
+    borrowed
+        .iter()
+        .zip(names)
+        .map(|(a, name)| {
+            let data = a
+                .as_slice()
+                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
+            Ok(Input {
+                shape: a.shape(),
+                data,
+            })
+        })
+        .collect()
+}
+
 fn to_numpy<'py>(
     py: Python<'py>,
     shape: Vec<usize>,
@@ -209,20 +241,8 @@ impl PyModel {
                 }
             }
         };
-        let mut borrowed = Vec::with_capacity(arrays.len());
-        for (a, name) in arrays.iter().zip(names) {
-            borrowed.push(borrow(a, name)?);
-        }
-        let mut inputs = Vec::with_capacity(borrowed.len());
-        for (a, name) in borrowed.iter().zip(names) {
-            let data = a
-                .as_slice()
-                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
-            inputs.push(Input {
-                shape: a.shape(),
-                data,
-            });
-        }
+        let borrowed = borrow_all(arrays, names)?;
+        let inputs = inputs(&borrowed, names)?;
         let nv = self.shape.nv;
         let lead: Option<usize> = if batched {
             arrays[0].shape().first().copied()
@@ -281,20 +301,8 @@ impl PyModel {
         names: &[&str],
         arrays: &[&Bound<'py, PyArrayDyn<f64>>],
     ) -> PyResult<Bound<'py, PyAny>> {
-        let mut borrowed = Vec::with_capacity(arrays.len());
-        for (a, name) in arrays.iter().zip(names) {
-            borrowed.push(borrow(a, name)?);
-        }
-        let mut inputs = Vec::with_capacity(borrowed.len());
-        for (a, name) in borrowed.iter().zip(names) {
-            let data = a
-                .as_slice()
-                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
-            inputs.push(Input {
-                shape: a.shape(),
-                data,
-            });
-        }
+        let borrowed = borrow_all(arrays, names)?;
+        let inputs = inputs(&borrowed, names)?;
         let (shape, kernels) = (self.shape, self.kernels);
         let nv = shape.nv;
         let work = move || -> PyResult<(Option<usize>, Vec<Vec<f64>>)> {
@@ -483,18 +491,10 @@ model_methods! {
         let objects: Vec<Bound<'_, PyAny>> = state.iter().collect();
         let mut arrays = Vec::with_capacity(names.len());
         for (obj, name) in objects.iter().zip(names) {
-            arrays.push(borrow(float_array(obj, name)?, name)?);
+            arrays.push(float_array(obj, name)?);
         }
-        let mut slices = Vec::with_capacity(arrays.len());
-        for (a, name) in arrays.iter().zip(names) {
-            let data = a
-                .as_slice()
-                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
-            slices.push(Input {
-                shape: a.shape(),
-                data,
-            });
-        }
+        let borrowed = borrow_all(&arrays, names)?;
+        let slices = inputs(&borrowed, names)?;
         let (shape, kernels) = (self.shape, self.kernels);
         py.detach(move || {
             let (batch, _) = check::validate(&shape, f, &slices)?;
