@@ -13,34 +13,24 @@ use pulp::{Simd, WithSimd};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-/// `c = a · b + beta · c` for strided `m×k` and `k×n` operands (`rs`/`cs`: row/column strides).
-#[allow(clippy::too_many_arguments)]
-fn gemm(
-    m: usize,
-    k: usize,
-    n: usize,
-    a: &[f64],
-    (rsa, csa): (usize, usize),
-    b: &[f64],
-    (rsb, csb): (usize, usize),
-    beta: f64,
-    c: &mut [f64],
-    (rsc, csc): (usize, usize),
-) {
+/// `c = a · b + beta · c` for strided `m×k` and `k×n` operands (see [`Gemm`]).
+fn gemm(g: Gemm<'_>) {
     // nalgebra sends products with every dimension above 5 to matrixmultiply. Its own
     // fallback for smaller ones mis-sizes strided views (it indexes past the vector with the
     // raw storage length, nalgebra 0.35 `axcpy_uninit`), so small products use this loop.
+    let (m, k, n) = g.dims;
     if m <= 5 || n <= 5 || k <= 5 {
         // Through the SIMD dispatch so that its loops vectorize at full width.
-        Arch::new().dispatch(SmallGemm {
-            dims: (m, k, n),
-            a: (a, (rsa, csa)),
-            b: (b, (rsb, csb)),
-            beta,
-            c: (c, (rsc, csc)),
-        });
+        Arch::new().dispatch(g);
         return;
     }
+    let Gemm {
+        a: (a, (rsa, csa)),
+        b: (b, (rsb, csb)),
+        beta,
+        c: (c, (rsc, csc)),
+        ..
+    } = g;
     let av = MatrixView::<f64, Dyn, Dyn, Dyn, Dyn>::from_slice_with_strides_generic(
         a,
         Dyn(m),
@@ -66,8 +56,9 @@ fn gemm(
     cv.gemm(1.0, &av, &bv, beta);
 }
 
-/// The arguments of [`small_gemm`], for [`Arch::dispatch`].
-struct SmallGemm<'a> {
+/// The operands of [`gemm`] and [`small_gemm`]: `dims` = (m, k, n), then each matrix with its
+/// (row, column) strides; a small product goes through [`Arch::dispatch`] with them.
+struct Gemm<'a> {
     dims: (usize, usize, usize),
     a: (&'a [f64], (usize, usize)),
     b: (&'a [f64], (usize, usize)),
@@ -75,37 +66,25 @@ struct SmallGemm<'a> {
     c: (&'a mut [f64], (usize, usize)),
 }
 
-impl WithSimd for SmallGemm<'_> {
+impl WithSimd for Gemm<'_> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
-        let SmallGemm {
-            dims: (m, k, n),
-            a,
-            b,
-            beta,
-            c,
-        } = self;
-        small_gemm(m, k, n, a.0, a.1, b.0, b.1, beta, c.0, c.1);
+        small_gemm(self);
     }
 }
 
 /// `c = a · b + beta · c` for products with a dimension ≤ 5 (the input and output layers).
 /// The loop order keeps the innermost access contiguous for the layouts the MLP uses.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn small_gemm(
-    m: usize,
-    k: usize,
-    n: usize,
-    a: &[f64],
-    (rsa, csa): (usize, usize),
-    b: &[f64],
-    (rsb, csb): (usize, usize),
-    beta: f64,
-    c: &mut [f64],
-    (rsc, csc): (usize, usize),
-) {
+fn small_gemm(g: Gemm<'_>) {
+    let Gemm {
+        dims: (m, k, n),
+        a: (a, (rsa, csa)),
+        b: (b, (rsb, csb)),
+        beta,
+        c: (c, (rsc, csc)),
+    } = g;
     let store = |c: &mut [f64], i: usize, j: usize, s: f64| {
         let cij = &mut c[i * rsc + j * csc];
         *cij = if beta == 0.0 { s } else { s + beta * *cij };
@@ -401,18 +380,13 @@ pub fn forward<'w>(mlp: &Mlp, x: &[f64], ws: &'w mut Workspace) -> &'w [f64] {
         for row in z.chunks_exact_mut(nout) {
             row.copy_from_slice(b);
         }
-        gemm(
-            rows,
-            nin,
-            nout,
-            a_prev,
-            (nin, 1),
-            w,
-            (nout, 1),
-            1.0,
-            z,
-            (nout, 1),
-        );
+        gemm(Gemm {
+            dims: (rows, nin, nout),
+            a: (a_prev, (nin, 1)),
+            b: (w, (nout, 1)),
+            beta: 1.0,
+            c: (z, (nout, 1)),
+        });
         if l < last {
             arch.dispatch(Silu {
                 z,
@@ -455,18 +429,13 @@ pub fn backward(mlp: &Mlp, x: &[f64], y: &[f64], ws: &mut Workspace, grad: &mut 
             &ws.a[l - 1][..rows * nin]
         };
         // dW = A_prevᵀ · δ  (nin × nout)
-        gemm(
-            nin,
-            rows,
-            nout,
-            a_prev,
-            (1, nin),
-            d,
-            (nout, 1),
-            0.0,
-            &mut grad[wo..bo],
-            (nout, 1),
-        );
+        gemm(Gemm {
+            dims: (nin, rows, nout),
+            a: (a_prev, (1, nin)),
+            b: (d, (nout, 1)),
+            beta: 0.0,
+            c: (&mut grad[wo..bo], (nout, 1)),
+        });
         // db = column sums of δ
         let gb = &mut grad[bo..bo + nout];
         gb.fill(0.0);
@@ -479,18 +448,13 @@ pub fn backward(mlp: &Mlp, x: &[f64], y: &[f64], ws: &mut Workspace, grad: &mut 
             // δ_prev = (δ · Wᵀ) ⊙ silu'(z_prev),  silu'(z) = σ(z) (1 + z (1 − σ(z)))
             let w = &mlp.params[wo..bo];
             let dp = &mut delta_lo[l - 1][..rows * nin];
-            gemm(
-                rows,
-                nout,
-                nin,
-                d,
-                (nout, 1),
-                w,
-                (1, nout),
-                0.0,
-                dp,
-                (nin, 1),
-            );
+            gemm(Gemm {
+                dims: (rows, nout, nin),
+                a: (d, (nout, 1)),
+                b: (w, (1, nout)),
+                beta: 0.0,
+                c: (dp, (nin, 1)),
+            });
             arch.dispatch(SiluBackward {
                 delta: dp,
                 z: &ws.z[l - 1][..rows * nin],
