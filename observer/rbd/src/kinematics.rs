@@ -378,15 +378,25 @@ impl Kinematics {
 /// reject R = 0, R = 2I and reflections.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
 
+/// A matrix that is not a rotation to [`ROTATION_TOLERANCE`], with by how much not.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "not a rotation matrix (max |RᵀR − I| = {ortho:e}, det = {det}; tolerance {tolerance:e})",
+    tolerance = ROTATION_TOLERANCE
+)]
+pub struct RotationError {
+    /// max |RᵀR − I|.
+    pub ortho: f64,
+    /// det R.
+    pub det: f64,
+}
+
 /// Checks that `r` is a rotation to [`ROTATION_TOLERANCE`]; the error says by how much not.
-pub fn check_rotation(r: &Matrix3<f64>) -> Result<(), String> {
+pub fn check_rotation(r: &Matrix3<f64>) -> Result<(), RotationError> {
     let ortho = (r.transpose() * r - Matrix3::identity()).amax();
     let det = r.determinant();
     if ortho > ROTATION_TOLERANCE || (det - 1.0).abs() > ROTATION_TOLERANCE || !ortho.is_finite() {
-        return Err(format!(
-            "not a rotation matrix (max |RᵀR − I| = {ortho:e}, det = {det}; tolerance \
-             {ROTATION_TOLERANCE:e})"
-        ));
+        return Err(RotationError { ortho, det });
     }
     Ok(())
 }

@@ -296,9 +296,9 @@ impl Manifest {
     }
 
     /// The checks of [`Manifest::read`].
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), Error> {
         if self.conditions.is_empty() {
-            return Err("no conditions listed".into());
+            return Err(Error::Invalid("no conditions listed".into()));
         }
         let mut ids = std::collections::HashSet::new();
         let mut files = std::collections::HashSet::new();
@@ -311,23 +311,23 @@ impl Manifest {
                     .file_name()
                     .is_some_and(|n| n == c.file.as_str());
             if !plain {
-                return Err(format!(
+                return Err(Error::Invalid(format!(
                     "conditions[{i}]: field 'file': '{}' must be a plain file name in the \
                      manifest's directory",
                     c.file
-                ));
+                )));
             }
             if !ids.insert(c.id) {
-                return Err(format!(
+                return Err(Error::Invalid(format!(
                     "conditions[{i}]: condition id {} appears twice",
                     c.id
-                ));
+                )));
             }
             if !files.insert(c.file.as_str()) {
-                return Err(format!(
+                return Err(Error::Invalid(format!(
                     "conditions[{i}]: file '{}' is listed twice",
                     c.file
-                ));
+                )));
             }
         }
         Ok(())

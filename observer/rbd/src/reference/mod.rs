@@ -208,19 +208,12 @@ impl Data {
 }
 
 /// Errors of [`Reference::forward_dynamics_into`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum DynamicsError {
     /// The mass matrix was not positive definite at this configuration (numerically).
+    #[error("mass matrix is not positive definite")]
     SingularMassMatrix,
 }
-
-impl std::fmt::Display for DynamicsError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("mass matrix is not positive definite")
-    }
-}
-
-impl std::error::Error for DynamicsError {}
 
 impl Reference {
     /// Builds the constant description of `model`.
