@@ -9,7 +9,7 @@
 use crate::kernels::{Batch, Function};
 
 /// Tolerance on max |RᵀR − I| and |det R − 1|, the same as `aerobat dynamics`.
-pub const ROTATION_TOLERANCE: f64 = 1e-6;
+pub use rbd::kinematics::ROTATION_TOLERANCE;
 
 /// What validation needs to know of a model.
 #[derive(Clone, Copy, Debug)]
@@ -186,15 +186,8 @@ fn prefix(n: Option<usize>, state: usize) -> String {
     }
 }
 
-/// The CLI's rotation test on one row-major R.
+/// The CLI's rotation test ([`rbd::kinematics::check_rotation`]) on one row-major R.
 pub fn check_rotation(r: &[f64]) -> Result<(), String> {
-    let rm = nalgebra::Matrix3::from_row_slice(r);
-    let ortho = (rm.transpose() * rm - nalgebra::Matrix3::identity()).amax();
-    let det = rm.determinant();
-    if ortho > ROTATION_TOLERANCE || (det - 1.0).abs() > ROTATION_TOLERANCE {
-        return Err(format!(
-            "field 'R': not a rotation matrix (max |RᵀR − I| = {ortho:e}, det = {det}; tolerance {ROTATION_TOLERANCE:e})"
-        ));
-    }
-    Ok(())
+    rbd::kinematics::check_rotation(&nalgebra::Matrix3::from_row_slice(r))
+        .map_err(|e| format!("field 'R': {e}"))
 }
