@@ -453,6 +453,38 @@ fn item4_observe_memory_is_bounded_by_the_log_size() {
     );
 }
 
+/// `predict` holds the log's columns as f64 (8 bytes a value, against about 13 characters of
+/// CSV) and the network's features, and streams its output: the same bound as `observe`,
+/// 10 MB + 0.9 × the log's size (measured 20 MB for this test's 21 MB log, so about 0.65 × the
+/// size + 6 MB; a 224 MB log then stays under 212 MB).
+#[cfg(target_os = "linux")]
+#[test]
+fn item4_predict_memory_is_bounded_by_the_log_size() {
+    let d = tmp("rss-predict");
+    let out = d.path().join("big");
+    let o = generate(&out, "f=3,4:wind=1:pitch=0", "4");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let model = d.path().join("m.json");
+    let o = train_quick(&out, &model, &[]);
+    assert!(o.status.success(), "train: {}", stderr(&o));
+    let log = out.join("cond_000.csv");
+    let size_kb = std::fs::metadata(&log).expect("log").len() / 1024;
+    let child = aerobat()
+        .args(["predict", "--mlp", s(&model), "--log", s(&log), "--out"])
+        .arg(d.path().join("p.csv"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let (o, peak) = peak_rss_kb(child);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bound = 10 * 1024 + size_kb * 9 / 10;
+    assert!(
+        peak <= bound,
+        "peak RSS {peak} kB for a {size_kb} kB log; bound {bound} kB"
+    );
+}
+
 // 5. Non-finite dynamics results.
 
 #[test]
