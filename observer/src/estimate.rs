@@ -96,15 +96,15 @@ impl Mode {
 }
 
 impl std::str::FromStr for Mode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
         match s {
             "free" => Ok(Mode::Free),
             "loadcell" | "load_cell" | "load-cell" => Ok(Mode::LoadCell),
             "joints" => Ok(Mode::Joints),
-            other => Err(format!(
+            other => Err(Error::Invalid(format!(
                 "unknown mode '{other}' (expected free, loadcell or joints)"
-            )),
+            ))),
         }
     }
 }
