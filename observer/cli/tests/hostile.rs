@@ -436,20 +436,18 @@ fn item4_observe_memory_is_bounded_by_the_log_size() {
     let o = generate(&out, "f=3:wind=1:pitch=0", "4");
     assert!(o.status.success(), "{}", stderr(&o));
     let log = out.join("cond_000.csv");
-    let size_kb = std::fs::metadata(&log).expect("log").len() / 1024;
-    let child = aerobat()
-        .args(["observe", "--log", s(&log), "--mode", "loadcell", "--out"])
-        .arg(d.path().join("f.csv"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn");
-    let (o, peak) = peak_rss_kb(child);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let bound = 10 * 1024 + size_kb * 9 / 10;
-    assert!(
-        peak <= bound,
-        "peak RSS {peak} kB for a {size_kb} kB log; bound {bound} kB"
+    let f = d.path().join("f.csv");
+    assert_memory_bound(
+        &log,
+        &[
+            "observe",
+            "--log",
+            s(&log),
+            "--mode",
+            "loadcell",
+            "--out",
+            s(&f),
+        ],
     );
 }
 
@@ -468,10 +466,28 @@ fn item4_predict_memory_is_bounded_by_the_log_size() {
     let o = train_quick(&out, &model, &[]);
     assert!(o.status.success(), "train: {}", stderr(&o));
     let log = out.join("cond_000.csv");
-    let size_kb = std::fs::metadata(&log).expect("log").len() / 1024;
+    let p = d.path().join("p.csv");
+    assert_memory_bound(
+        &log,
+        &[
+            "predict",
+            "--mlp",
+            s(&model),
+            "--log",
+            s(&log),
+            "--out",
+            s(&p),
+        ],
+    );
+}
+
+/// Runs `aerobat ARGS` on `log` and checks that it succeeds with a peak resident memory of at
+/// most 10 MB + 0.9 × the log's size (the bound the README states for `observe` and `predict`).
+#[cfg(target_os = "linux")]
+fn assert_memory_bound(log: &Path, args: &[&str]) {
+    let size_kb = std::fs::metadata(log).expect("log").len() / 1024;
     let child = aerobat()
-        .args(["predict", "--mlp", s(&model), "--log", s(&log), "--out"])
-        .arg(d.path().join("p.csv"))
+        .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -481,7 +497,8 @@ fn item4_predict_memory_is_bounded_by_the_log_size() {
     let bound = 10 * 1024 + size_kb * 9 / 10;
     assert!(
         peak <= bound,
-        "peak RSS {peak} kB for a {size_kb} kB log; bound {bound} kB"
+        "{}: peak RSS {peak} kB for a {size_kb} kB log; bound {bound} kB",
+        args[0]
     );
 }
 
