@@ -427,58 +427,42 @@ fn peak_rss_kb(child: Child) -> (Output, u64) {
 /// `observe` keeps only the columns it needs and streams the file in and out: its peak memory
 /// is bounded by 10 MB + 0.9 × the log's size (a 224 MB log then stays under 212 MB; measured
 /// 186 MB). It held the whole file, every column and the output text at once before: 40 MB
-/// for this test's 22 MB log, 353 MB for a 223 MB one.
+/// for this test's 22 MB log, 353 MB for a 223 MB one. `predict` holds the log's columns as
+/// f64 (8 bytes a value, against about 13 characters of CSV) and the network's features, and
+/// streams its output: the same bound (measured 20 MB for this test's 21 MB log, about
+/// 0.65 × the size + 6 MB).
 #[cfg(target_os = "linux")]
 #[test]
-fn item4_observe_memory_is_bounded_by_the_log_size() {
+fn item4_observe_and_predict_memory_is_bounded_by_the_log_size() {
     let d = tmp("rss");
-    let out = d.path().join("big");
-    let o = generate(&out, "f=3:wind=1:pitch=0", "4");
-    assert!(o.status.success(), "{}", stderr(&o));
-    let log = out.join("cond_000.csv");
-    let f = d.path().join("f.csv");
-    assert_memory_bound(
-        &log,
-        &[
-            "observe",
-            "--log",
-            s(&log),
-            "--mode",
-            "loadcell",
-            "--out",
-            s(&f),
-        ],
-    );
-}
-
-/// `predict` holds the log's columns as f64 (8 bytes a value, against about 13 characters of
-/// CSV) and the network's features, and streams its output: the same bound as `observe`,
-/// 10 MB + 0.9 × the log's size (measured 20 MB for this test's 21 MB log, so about 0.65 × the
-/// size + 6 MB; a 224 MB log then stays under 212 MB).
-#[cfg(target_os = "linux")]
-#[test]
-fn item4_predict_memory_is_bounded_by_the_log_size() {
-    let d = tmp("rss-predict");
     let out = d.path().join("big");
     let o = generate(&out, "f=3,4:wind=1:pitch=0", "4");
     assert!(o.status.success(), "{}", stderr(&o));
+    let log = out.join("cond_000.csv");
+    let (f, p) = (d.path().join("f.csv"), d.path().join("p.csv"));
+    let observe = [
+        "observe",
+        "--log",
+        s(&log),
+        "--mode",
+        "loadcell",
+        "--out",
+        s(&f),
+    ];
+    assert_memory_bound(&log, &observe);
     let model = d.path().join("m.json");
     let o = train_quick(&out, &model, &[]);
     assert!(o.status.success(), "train: {}", stderr(&o));
-    let log = out.join("cond_000.csv");
-    let p = d.path().join("p.csv");
-    assert_memory_bound(
-        &log,
-        &[
-            "predict",
-            "--mlp",
-            s(&model),
-            "--log",
-            s(&log),
-            "--out",
-            s(&p),
-        ],
-    );
+    let predict = [
+        "predict",
+        "--mlp",
+        s(&model),
+        "--log",
+        s(&log),
+        "--out",
+        s(&p),
+    ];
+    assert_memory_bound(&log, &predict);
 }
 
 /// Runs `aerobat ARGS` on `log` and checks that it succeeds with a peak resident memory of at
