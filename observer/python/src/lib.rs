@@ -85,6 +85,38 @@ fn borrow<'py>(
         .map_err(|e| value_error(format!("field '{field}': {e}")))
 }
 
+/// Borrows each checked array of a call for reading ([`borrow`]), named by its field.
+fn borrow_all<'py>(
+    arrays: &[&Bound<'py, PyArrayDyn<f64>>],
+    names: &[&str],
+) -> PyResult<Vec<PyReadonlyArrayDyn<'py, f64>>> {
+    arrays
+        .iter()
+        .zip(names)
+        .map(|(a, name)| borrow(a, name))
+        .collect()
+}
+
+/// The borrowed arrays as the kernels' inputs: each one's shape and C-order values.
+fn inputs<'a>(
+    borrowed: &'a [PyReadonlyArrayDyn<'_, f64>],
+    names: &[&str],
+) -> PyResult<Vec<Input<'a>>> {
+    borrowed
+        .iter()
+        .zip(names)
+        .map(|(a, name)| {
+            let data = a
+                .as_slice()
+                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
+            Ok(Input {
+                shape: a.shape(),
+                data,
+            })
+        })
+        .collect()
+}
+
 fn to_numpy<'py>(
     py: Python<'py>,
     shape: Vec<usize>,
@@ -209,20 +241,8 @@ impl PyModel {
                 }
             }
         };
-        let mut borrowed = Vec::with_capacity(arrays.len());
-        for (a, name) in arrays.iter().zip(names) {
-            borrowed.push(borrow(a, name)?);
-        }
-        let mut inputs = Vec::with_capacity(borrowed.len());
-        for (a, name) in borrowed.iter().zip(names) {
-            let data = a
-                .as_slice()
-                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
-            inputs.push(Input {
-                shape: a.shape(),
-                data,
-            });
-        }
+        let borrowed = borrow_all(arrays, names)?;
+        let inputs = inputs(&borrowed, names)?;
         let nv = self.shape.nv;
         let lead: Option<usize> = if batched {
             arrays[0].shape().first().copied()
@@ -281,20 +301,8 @@ impl PyModel {
         names: &[&str],
         arrays: &[&Bound<'py, PyArrayDyn<f64>>],
     ) -> PyResult<Bound<'py, PyAny>> {
-        let mut borrowed = Vec::with_capacity(arrays.len());
-        for (a, name) in arrays.iter().zip(names) {
-            borrowed.push(borrow(a, name)?);
-        }
-        let mut inputs = Vec::with_capacity(borrowed.len());
-        for (a, name) in borrowed.iter().zip(names) {
-            let data = a
-                .as_slice()
-                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
-            inputs.push(Input {
-                shape: a.shape(),
-                data,
-            });
-        }
+        let borrowed = borrow_all(arrays, names)?;
+        let inputs = inputs(&borrowed, names)?;
         let (shape, kernels) = (self.shape, self.kernels);
         let nv = shape.nv;
         let work = move || -> PyResult<(Option<usize>, Vec<Vec<f64>>)> {
@@ -356,8 +364,35 @@ fn outputs<'py>(
     }
 }
 
-#[pymethods]
-impl PyModel {
+/// The `#[pymethods]` of [`PyModel`]: the hand-written methods (in braces), then one method
+/// per kernel, all alike (`(*state, out = None)`, dispatched by [`PyModel::call`]), written
+/// once here. One block, because pyo3 takes one `#[pymethods]` impl per class.
+macro_rules! model_methods {
+    (
+        { $($methods:tt)* }
+        $( $(#[doc = $doc:literal])* fn $name:ident => $function:expr; )*
+    ) => {
+        #[pymethods]
+        impl PyModel {
+            $($methods)*
+            $(
+                $(#[doc = $doc])*
+                #[pyo3(signature = (*state, out = None))]
+                fn $name<'py>(
+                    &self,
+                    py: Python<'py>,
+                    state: &Bound<'py, PyTuple>,
+                    out: Option<&Bound<'py, PyAny>>,
+                ) -> PyResult<Bound<'py, PyAny>> {
+                    self.call(py, $function, state, out)
+                }
+            )*
+        }
+    };
+}
+
+model_methods! {
+{
     /// Opens compiled model `name`; ValueError lists the available ones.
     #[new]
     fn new(name: &str) -> PyResult<Self> {
@@ -440,88 +475,6 @@ impl PyModel {
         )
     }
 
-    /// Mass matrix M(q): `mass_matrix(R, p, theta)` or `mass_matrix(theta)`; (nv, nv).
-    ///
-    /// Every method takes `out=`: an existing array (a tuple of three for
-    /// `mass_coriolis_gravity`) of the result's shape, float64, C-contiguous and writeable,
-    /// that receives the result and is returned (numpy's convention; it saves the allocation
-    /// and the fresh memory of a new result).
-    #[pyo3(signature = (*state, out = None))]
-    fn mass_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::MassMatrix, state, out)
-    }
-
-    /// Coriolis matrix C(q, v), with Ṁ = C + Cᵀ; (nv, nv).
-    #[pyo3(signature = (*state, out = None))]
-    fn coriolis_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::CoriolisMatrix, state, out)
-    }
-
-    /// Generalized gravity G(q): `gravity(R, p, theta)` or `gravity(theta)`; (nv,).
-    #[pyo3(signature = (*state, out = None))]
-    fn gravity<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Gravity, state, out)
-    }
-
-    /// Bias forces C(q, v) v + G(q); (nv,).
-    #[pyo3(signature = (*state, out = None))]
-    fn bias<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Bias, state, out)
-    }
-
-    /// Generalized momentum M(q) v; (nv,).
-    #[pyo3(signature = (*state, out = None))]
-    fn momentum<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::Momentum, state, out)
-    }
-
-    /// The momentum observer's drift term Cᵀ(q, v) v − G(q); (nv,).
-    #[pyo3(signature = (*state, out = None))]
-    fn observer_vector<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::ObserverVector, state, out)
-    }
-
-    /// `(M, C, G)` in one fused pass, sharing the kinematics the three have in common.
-    #[pyo3(signature = (*state, out = None))]
-    fn mass_coriolis_gravity<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyTuple>,
-        out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.call(py, Function::MassCoriolisGravity, state, out)
-    }
-
     /// Benchmark support: times `reps` runs of the plain Rust loop over the same (batched)
     /// states, `states.iter().map(mass_coriolis_gravity).collect::<Vec<_>>()`, and returns
     /// each run's seconds. The states are validated as `mass_coriolis_gravity` validates them.
@@ -538,18 +491,10 @@ impl PyModel {
         let objects: Vec<Bound<'_, PyAny>> = state.iter().collect();
         let mut arrays = Vec::with_capacity(names.len());
         for (obj, name) in objects.iter().zip(names) {
-            arrays.push(borrow(float_array(obj, name)?, name)?);
+            arrays.push(float_array(obj, name)?);
         }
-        let mut slices = Vec::with_capacity(arrays.len());
-        for (a, name) in arrays.iter().zip(names) {
-            let data = a
-                .as_slice()
-                .map_err(|e| value_error(format!("field '{name}': {e}")))?;
-            slices.push(Input {
-                shape: a.shape(),
-                data,
-            });
-        }
+        let borrowed = borrow_all(&arrays, names)?;
+        let slices = inputs(&borrowed, names)?;
         let (shape, kernels) = (self.shape, self.kernels);
         py.detach(move || {
             let (batch, _) = check::validate(&shape, f, &slices)?;
@@ -559,6 +504,26 @@ impl PyModel {
         })
         .map_err(value_error)
     }
+}
+    /// Mass matrix M(q): `mass_matrix(R, p, theta)` or `mass_matrix(theta)`; (nv, nv).
+    ///
+    /// Every method takes `out=`: an existing array (a tuple of three for
+    /// `mass_coriolis_gravity`) of the result's shape, float64, C-contiguous and writeable,
+    /// that receives the result and is returned (numpy's convention; it saves the allocation
+    /// and the fresh memory of a new result).
+    fn mass_matrix => Function::MassMatrix;
+    /// Coriolis matrix C(q, v), with Ṁ = C + Cᵀ; (nv, nv).
+    fn coriolis_matrix => Function::CoriolisMatrix;
+    /// Generalized gravity G(q): `gravity(R, p, theta)` or `gravity(theta)`; (nv,).
+    fn gravity => Function::Gravity;
+    /// Bias forces C(q, v) v + G(q); (nv,).
+    fn bias => Function::Bias;
+    /// Generalized momentum M(q) v; (nv,).
+    fn momentum => Function::Momentum;
+    /// The momentum observer's drift term Cᵀ(q, v) v − G(q); (nv,).
+    fn observer_vector => Function::ObserverVector;
+    /// `(M, C, G)` in one fused pass, sharing the kinematics the three have in common.
+    fn mass_coriolis_gravity => Function::MassCoriolisGravity;
 }
 
 fn model_names() -> Vec<&'static str> {
