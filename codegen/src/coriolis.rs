@@ -66,9 +66,7 @@ pub fn body_terms(
         .map(|f| {
             let w = k.vel[f].top;
             let c = bf.com[f];
-            let wxc = sp::cross(a, w, c);
-            let cdot = sp::add3(a, k.vel[f].bottom, wxc);
-            let p = sp::scale3(a, bf.mass[f], cdot);
+            let p = crate::momentum::linear_momentum(a, k, bf, f);
             let ic = &bi[f].ic;
             let hc = sp::mv(a, ic, w);
             let cp = sp::dot3(a, c, p);

@@ -47,7 +47,7 @@
 use crate::expr::{Arena, Id};
 use crate::kinematics::{self, BodyFrames, Kinematics};
 use crate::model::Model;
-use crate::spatial::{self as sp, Sv};
+use crate::spatial::{self as sp, Sv, V3};
 
 /// The root-frame form of the same rows ([`momentum`], [`coriolis_transpose_v`]), kept as an
 /// alternative: it costs fewer operations on a floating base with few joints (`welded` in
@@ -59,11 +59,8 @@ use crate::spatial::{self as sp, Sv};
 pub fn body_momenta_root(model: &Model, a: &mut Arena, k: &Kinematics, bf: &BodyFrames) -> Vec<Sv> {
     (0..model.bodies.len())
         .map(|f| {
-            let w = k.vel[f].top;
             let c = bf.com[f];
-            let wxc = sp::cross(a, w, c);
-            let cdot = sp::add3(a, k.vel[f].bottom, wxc);
-            let p = sp::scale3(a, bf.mass[f], cdot);
+            let p = linear_momentum(a, k, bf, f);
             let il = sp::nmv(a, &model.bodies[f].inertia, k.omega_local[f]);
             let lw = sp::mv(a, &k.rot[f], il);
             let cxp = sp::cross(a, c, p);
@@ -73,6 +70,14 @@ pub fn body_momenta_root(model: &Model, a: &mut Arena, k: &Kinematics, bf: &Body
             }
         })
         .collect()
+}
+
+/// Linear momentum of body `f` in the root frame, `p = m (v + ω × c)` (c its CoM).
+pub fn linear_momentum(a: &mut Arena, k: &Kinematics, bf: &BodyFrames, f: usize) -> V3 {
+    let w = k.vel[f].top;
+    let wxc = sp::cross(a, w, bf.com[f]);
+    let cdot = sp::add3(a, k.vel[f].bottom, wxc);
+    sp::scale3(a, bf.mass[f], cdot)
 }
 
 /// Composite momenta hc_b of every subtree from the bodies' momenta.
