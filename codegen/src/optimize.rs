@@ -52,11 +52,17 @@ pub struct Program {
     pub counts: OpCounts,
 }
 
-/// Dead-code removal and scheduling for one function with the given outputs.
-pub fn schedule(arena: &Arena, roots: &[Id]) -> Program {
+/// The nodes reachable from `roots`, and each one's number of uses (by live nodes and as a
+/// root). `through_trig` also marks the variable under each `sin`/`cos` live, as the
+/// scheduler must load it; the rewrite treats trigonometric nodes as leaves.
+fn liveness(arena: &Arena, roots: &[Id], through_trig: bool) -> (Vec<bool>, Vec<u32>) {
     let n = arena.len();
+    let mut uses = vec![0u32; n];
     let mut live = vec![false; n];
     let mut stack: Vec<Id> = roots.to_vec();
+    for &r in roots {
+        uses[r as usize] += 1;
+    }
     while let Some(id) = stack.pop() {
         if live[id as usize] {
             continue;
@@ -64,14 +70,26 @@ pub fn schedule(arena: &Arena, roots: &[Id]) -> Program {
         live[id as usize] = true;
         match arena.node(id) {
             Node::Add(a, b) | Node::Mul(a, b) => {
+                uses[a as usize] += 1;
+                uses[b as usize] += 1;
                 stack.push(a);
                 stack.push(b);
             }
-            Node::Neg(a) => stack.push(a),
-            Node::Sin(k) | Node::Cos(k) => stack.push(arena.var_id(k)),
+            Node::Neg(a) => {
+                uses[a as usize] += 1;
+                stack.push(a);
+            }
+            Node::Sin(k) | Node::Cos(k) if through_trig => stack.push(arena.var_id(k)),
             _ => {}
         }
     }
+    (live, uses)
+}
+
+/// Dead-code removal and scheduling for one function with the given outputs.
+pub fn schedule(arena: &Arena, roots: &[Id]) -> Program {
+    let n = arena.len();
+    let (live, _) = liveness(arena, roots, true);
     // A negation folds into a subtraction when every live user is an addition
     // and it is not itself an output.
     let mut neg_ok = vec![true; n];
@@ -158,31 +176,7 @@ struct Term {
 /// traced expression by floating-point rounding only.
 pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8, reuse: bool) -> Vec<Id> {
     let n = arena.len();
-    let mut uses = vec![0u32; n];
-    let mut live = vec![false; n];
-    let mut stack: Vec<Id> = roots.to_vec();
-    for &r in roots {
-        uses[r as usize] += 1;
-    }
-    while let Some(id) = stack.pop() {
-        if live[id as usize] {
-            continue;
-        }
-        live[id as usize] = true;
-        match arena.node(id) {
-            Node::Add(a, b) | Node::Mul(a, b) => {
-                uses[a as usize] += 1;
-                uses[b as usize] += 1;
-                stack.push(a);
-                stack.push(b);
-            }
-            Node::Neg(a) => {
-                uses[a as usize] += 1;
-                stack.push(a);
-            }
-            _ => {}
-        }
-    }
+    let (live, uses) = liveness(arena, roots, false);
     // absorbed[c]: c is used once, by a parent that flattens it (sum into sum, product
     // into sum or product); such nodes are never materialized on their own.
     let mut absorbed = vec![false; n];
