@@ -140,14 +140,14 @@ pub fn fingerprint(name: &str) -> Option<&'static str> {
         .map(|(_, f)| *f)
 }
 
-/// The compiled model whose dynamics have this fingerprint (the first in file-name order if
-/// two files describe the same dynamics).
-pub fn model_with_fingerprint(fingerprint: &str) -> Option<&'static ModelEntry> {
-    let name = FINGERPRINTS
-        .iter()
-        .find(|(_, f)| *f == fingerprint)
-        .map(|(n, _)| *n)?;
-    model(name)
+/// The compiled model whose dynamics have this fingerprint. Two files may describe the same
+/// dynamics (an imported copy of a shipped model): the one named `name` wins, else the first
+/// in file-name order.
+pub fn model_with_fingerprint(fingerprint: &str, name: &str) -> Option<&'static ModelEntry> {
+    let mut matching = FINGERPRINTS.iter().filter(|(_, f)| *f == fingerprint);
+    let first = matching.clone().next()?;
+    let (found, _) = matching.find(|(n, _)| *n == name).unwrap_or(first);
+    model(found)
 }
 
 /// Names of the compiled models the rig pipeline can run (floating base, `gait` and `aero`

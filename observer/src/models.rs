@@ -67,14 +67,7 @@ pub fn resolve(name: Option<&str>, file: Option<&Path>) -> Result<Model, Error> 
 /// says how to compile it.
 pub fn compiled_match(m: &Model, source: &str) -> Result<&'static str, Error> {
     let fp = m.dynamics_fingerprint();
-    // Two compiled models may share dynamics (an imported copy of a shipped one): the
-    // model of the same name comes first.
-    if let Some(e) = generated::model(&m.name)
-        && generated::fingerprint(e.name) == Some(fp.as_str())
-    {
-        return Ok(e.name);
-    }
-    if let Some(e) = generated::model_with_fingerprint(&fp) {
+    if let Some(e) = generated::model_with_fingerprint(&fp, &m.name) {
         return Ok(e.name);
     }
     let differs = match compiled(&m.name) {
