@@ -49,10 +49,11 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
+use super::Error;
 use super::adam::Adam;
 use super::mlp::{self, Mlp, Workspace};
 use super::norm::Normalization;
-use super::{Error, Sampling};
+use super::schedule::{Schedule, finish_epoch, validate_hidden};
 
 /// How the network's output becomes the plate force components λ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -105,53 +106,27 @@ pub struct HybridConfig {
     pub inputs: InputGroups,
     /// Hidden layer widths (SiLU).
     pub hidden: Vec<usize>,
-    /// Passes over the training samples.
-    pub epochs: usize,
-    /// Samples per Adam step (each gives one network row per side).
-    pub batch_size: usize,
-    /// Initial Adam learning rate.
-    pub learning_rate: f64,
-    /// The rate decays along a cosine to `learning_rate · final_lr_fraction`.
-    pub final_lr_fraction: f64,
-    /// Seed of the initialization and the shuffling.
-    pub seed: u64,
-    /// Which samples of each log are trained on.
-    pub sampling: Sampling,
+    /// Epochs, batch (samples per Adam step, each giving one network row per side), learning
+    /// rate, seed and sampled rows.
+    pub schedule: Schedule,
 }
 
-/// Default epochs of the hybrid.
-pub const DEFAULT_HYBRID_EPOCHS: usize = 40;
-
 impl HybridConfig {
-    /// A configuration of `head` on `inputs`: 2×64 SiLU, 40 epochs, batch 256, Adam 2e-3.
+    /// A configuration of `head` on `inputs`: 2×64 SiLU and the default [`Schedule`] (40
+    /// epochs, batch 256, Adam 2e-3 decayed to 2 %).
     pub fn new(head: Head, inputs: InputGroups) -> Self {
         HybridConfig {
             head,
             inputs,
             hidden: vec![64, 64],
-            epochs: DEFAULT_HYBRID_EPOCHS,
-            batch_size: 256,
-            learning_rate: 2e-3,
-            final_lr_fraction: 0.02,
-            seed: 0,
-            sampling: Sampling::default(),
+            schedule: Schedule::default(),
         }
     }
 
     fn validate(&self) -> Result<(), Error> {
-        if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return Err(Error::new(
-                "hybrid: hidden layers must be non-empty and non-zero",
-            ));
-        }
-        if self.epochs == 0 || self.batch_size == 0 {
-            return Err(Error::new(
-                "hybrid: epochs and batch size must be at least 1",
-            ));
-        }
-        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(Error::new("hybrid: the learning rate must be positive"));
-        }
+        let prefix = |e: Error| Error::new(format!("hybrid: {e}"));
+        validate_hidden(&self.hidden).map_err(prefix)?;
+        self.schedule.validate().map_err(prefix)?;
         if self.head == Head::Direct && self.inputs == InputGroups::default() {
             return Err(Error::new(
                 "hybrid: a direct head needs at least one input group",
@@ -501,7 +476,8 @@ pub fn train_hybrid(
             )));
         }
         picks.extend(
-            cfg.sampling
+            cfg.schedule
+                .sampling
                 .indices(&log.inputs.t)
                 .into_iter()
                 .map(|i| (li, i)),
@@ -547,7 +523,8 @@ pub fn train_hybrid(
     let mut sizes = vec![n_in];
     sizes.extend_from_slice(&cfg.hidden);
     sizes.push(nout);
-    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let sch = &cfg.schedule;
+    let mut rng = ChaCha8Rng::seed_from_u64(sch.seed);
     let mut net = Mlp::new(&sizes, &mut rng);
     // The torque map starts small, so that the first steps do not amplify noise.
     let last = net.n_layers() - 1;
@@ -560,20 +537,20 @@ pub fn train_hybrid(
     for p in &mut net.params_mut()[wo..wo + last_len] {
         *p *= 0.1;
     }
-    let bs = cfg.batch_size.min(picks.len());
+    let bs = sch.batch_size.min(picks.len());
     let mut ws = Workspace::new(&net, bs * sides);
     let mut grad = vec![0.0; net.params().len()];
     let mut opt = Adam::new(grad.len());
     let mut order: Vec<usize> = (0..picks.len()).collect();
-    let total_steps = (picks.len().div_ceil(bs) * cfg.epochs) as f64;
+    let total_steps = picks.len().div_ceil(bs) * sch.epochs;
     let mut step = 0usize;
-    let mut history = Vec::with_capacity(cfg.epochs);
+    let mut history = Vec::with_capacity(sch.epochs);
     let (mut bx, mut fake) = (Vec::new(), Vec::new());
     if let Some(pb) = progress {
-        pb.start(cfg.epochs as u64);
+        pb.start(sch.epochs as u64);
     }
     let l = 2 * plates;
-    for _ in 0..cfg.epochs {
+    for _ in 0..sch.epochs {
         order.shuffle(&mut rng);
         let mut epoch_loss = 0.0;
         for batch in order.chunks(bs) {
@@ -636,26 +613,16 @@ pub fn train_hybrid(
             fake.clear();
             fake.extend(out.iter().zip(&g).map(|(o, gi)| o - gi * half_inv_scale));
             mlp::backward(&net, &bx, &fake, &mut ws, &mut grad);
-            let lr = crate::adam::cosine_lr(
-                cfg.learning_rate,
-                cfg.final_lr_fraction,
-                step as f64 / total_steps,
+            opt.step(
+                net.params_mut(),
+                &grad,
+                sch.learning_rate_at(step, total_steps),
             );
-            opt.step(net.params_mut(), &grad, lr);
             step += 1;
             epoch_loss += loss;
         }
-        let epoch_loss = epoch_loss / picks.len() as f64;
-        if !epoch_loss.is_finite() {
-            return Err(Error::new(format!(
-                "hybrid: training diverged (loss {epoch_loss})"
-            )));
-        }
-        history.push(epoch_loss);
-        if let Some(pb) = progress {
-            pb.message(&format!("loss {epoch_loss:.4e}"));
-            pb.advance(1);
-        }
+        finish_epoch(epoch_loss / picks.len() as f64, &mut history, progress)
+            .map_err(|e| Error::new(format!("hybrid: {e}")))?;
     }
     let mut train_conditions: Vec<usize> = logs.iter().map(|l| l.condition).collect();
     train_conditions.sort_unstable();

@@ -22,6 +22,7 @@ pub mod file;
 pub mod hybrid;
 pub mod mlp;
 pub mod norm;
+pub mod schedule;
 pub mod split;
 
 use std::time::Instant;
@@ -41,6 +42,9 @@ pub use features::{
 };
 pub use mlp::Mlp;
 pub use norm::Normalization;
+pub use schedule::{
+    DEFAULT_EPOCHS, MAX_BATCH_SIZE, MAX_DOWNSAMPLE, MAX_EPOCHS, MAX_LAYERS, MAX_WIDTH, Schedule,
+};
 pub use split::split_conditions;
 
 use adam::Adam;
@@ -109,30 +113,21 @@ impl Preset {
 }
 
 /// Everything that defines a training run. Same configuration and data → same weights.
+///
+/// Serialized (in the model file's `training.config`) as one flat object: `hidden`,
+/// `features`, the [`Schedule`]'s fields, `test_fraction`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
     /// Hidden layer widths (SiLU); see [`Preset::hidden`].
     pub hidden: Vec<usize>,
     /// Input features.
     pub features: FeatureSet,
-    /// Passes over the training rows.
-    pub epochs: usize,
-    /// Rows per Adam step.
-    pub batch_size: usize,
-    /// Initial Adam learning rate (on normalized data).
-    pub learning_rate: f64,
-    /// The rate decays along a cosine to `learning_rate · final_lr_fraction` at the last step.
-    pub final_lr_fraction: f64,
-    /// Seed of the initialization and of the shuffling (ChaCha8), and of the split.
-    pub seed: u64,
-    /// Which samples of each log are used for training.
-    pub sampling: Sampling,
+    /// Epochs, batch, learning rate, seed (also the split's) and sampled rows.
+    #[serde(flatten)]
+    pub schedule: Schedule,
     /// Fraction of the conditions held out for testing.
     pub test_fraction: f64,
 }
-
-/// Default number of epochs of the default protocol (see the README's regression section).
-pub const DEFAULT_EPOCHS: usize = 40;
 
 impl TrainConfig {
     /// The default protocol with a preset's architecture and a feature set.
@@ -140,12 +135,7 @@ impl TrainConfig {
         TrainConfig {
             hidden: preset.hidden(),
             features,
-            epochs: DEFAULT_EPOCHS,
-            batch_size: 256,
-            learning_rate: 2e-3,
-            final_lr_fraction: 0.02,
-            seed: 0,
-            sampling: Sampling::default(),
+            schedule: Schedule::default(),
             test_fraction: 0.2,
         }
     }
@@ -160,36 +150,8 @@ impl TrainConfig {
 
     /// Rejects configurations that cannot train.
     pub fn validate(&self) -> Result<(), Error> {
-        if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return Err(Error::new(format!(
-                "hidden layers must be non-empty and non-zero, got {:?}",
-                self.hidden
-            )));
-        }
-        if self.epochs == 0 || self.batch_size == 0 {
-            return Err(Error::new("epochs and batch size must be at least 1"));
-        }
-        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(Error::new(format!(
-                "learning rate must be positive, got {}",
-                self.learning_rate
-            )));
-        }
-        if !(0.0..=1.0).contains(&self.final_lr_fraction) {
-            return Err(Error::new("final_lr_fraction must be in [0, 1]"));
-        }
-        if self.sampling.downsample == 0 || self.sampling.downsample > MAX_DOWNSAMPLE {
-            return Err(Error::new(format!(
-                "downsample must be in 1..={MAX_DOWNSAMPLE}, got {}",
-                self.sampling.downsample
-            )));
-        }
-        if !(self.sampling.warmup_s.is_finite() && self.sampling.warmup_s >= 0.0) {
-            return Err(Error::new(format!(
-                "warm-up must be a finite number of seconds ≥ 0, got {}",
-                self.sampling.warmup_s
-            )));
-        }
+        schedule::validate_hidden(&self.hidden)?;
+        self.schedule.validate()?;
         if !(self.test_fraction >= 0.0 && self.test_fraction < 1.0) {
             return Err(Error::new(format!(
                 "test fraction must be in [0, 1) (some conditions must remain for training), \
@@ -197,31 +159,9 @@ impl TrainConfig {
                 self.test_fraction
             )));
         }
-        if self.epochs > MAX_EPOCHS || self.batch_size > MAX_BATCH_SIZE {
-            return Err(Error::new(format!(
-                "epochs must be at most {MAX_EPOCHS} and batch size at most {MAX_BATCH_SIZE}"
-            )));
-        }
-        if self.hidden.len() > MAX_LAYERS || self.hidden.iter().any(|&w| w > MAX_WIDTH) {
-            return Err(Error::new(format!(
-                "at most {MAX_LAYERS} hidden layers of at most {MAX_WIDTH} units, got {:?}",
-                self.hidden
-            )));
-        }
         Ok(())
     }
 }
-
-/// Most training epochs.
-pub const MAX_EPOCHS: usize = 100_000;
-/// Largest mini-batch.
-pub const MAX_BATCH_SIZE: usize = 1 << 20;
-/// Most hidden layers.
-pub const MAX_LAYERS: usize = 16;
-/// Widest hidden layer.
-pub const MAX_WIDTH: usize = 4096;
-/// Largest downsampling factor (one sample in a million).
-pub const MAX_DOWNSAMPLE: usize = 1_000_000;
 
 impl Default for TrainConfig {
     /// The default protocol: `paper-results` (3×128) on the paper's five features.
@@ -484,10 +424,11 @@ pub fn train(
     let mut y = data.y.clone();
     output_norm.apply(&mut y);
 
-    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let sch = &cfg.schedule;
+    let mut rng = ChaCha8Rng::seed_from_u64(sch.seed);
     let mut net = Mlp::new(&cfg.sizes(), &mut rng);
     let n = data.len();
-    let bs = cfg.batch_size.min(n);
+    let bs = sch.batch_size.min(n);
     // Each mini-batch is split into two fixed halves whose gradients are computed in
     // parallel and then combined in a fixed order: the result does not depend on the number
     // of threads, only on the data and the configuration.
@@ -499,13 +440,13 @@ pub fn train(
     let mut opt = Adam::new(grad.len());
     let mut order: Vec<usize> = (0..n).collect();
     let steps_per_epoch = n.div_ceil(bs);
-    let total_steps = (steps_per_epoch * cfg.epochs) as f64;
+    let total_steps = steps_per_epoch * sch.epochs;
     let mut step = 0usize;
-    let mut history = Vec::with_capacity(cfg.epochs);
+    let mut history = Vec::with_capacity(sch.epochs);
     if let Some(pb) = progress {
-        pb.start(cfg.epochs as u64);
+        pb.start(sch.epochs as u64);
     }
-    for _epoch in 0..cfg.epochs {
+    for _epoch in 0..sch.epochs {
         order.shuffle(&mut rng);
         let mut epoch_loss = 0.0;
         for batch in order.chunks(bs) {
@@ -522,25 +463,14 @@ pub fn train(
             }
             let loss = (n0 * l0 + n1 * l1) / nb;
             epoch_loss += loss * batch.len() as f64;
-            let lr = adam::cosine_lr(
-                cfg.learning_rate,
-                cfg.final_lr_fraction,
-                step as f64 / total_steps,
+            opt.step(
+                net.params_mut(),
+                &grad,
+                sch.learning_rate_at(step, total_steps),
             );
-            opt.step(net.params_mut(), &grad, lr);
             step += 1;
         }
-        let epoch_loss = epoch_loss / n as f64;
-        if !epoch_loss.is_finite() {
-            return Err(Error::new(format!(
-                "training diverged (loss {epoch_loss}); lower the learning rate"
-            )));
-        }
-        history.push(epoch_loss);
-        if let Some(pb) = progress {
-            pb.message(&format!("loss {epoch_loss:.4e}"));
-            pb.advance(1);
-        }
+        schedule::finish_epoch(epoch_loss / n as f64, &mut history, progress)?;
     }
     let info = TrainInfo {
         config: cfg.clone(),

@@ -84,9 +84,9 @@ fn prepared() -> &'static Vec<Prepared> {
 
 fn config(seed: u64) -> HybridConfig {
     let mut cfg = HybridConfig::new(Head::CopCorrection, InputGroups::HYBRID);
-    cfg.epochs = 15;
-    cfg.seed = seed;
-    cfg.sampling = Sampling {
+    cfg.schedule.epochs = 15;
+    cfg.schedule.seed = seed;
+    cfg.schedule.sampling = Sampling {
         downsample: 10,
         warmup_s: 0.1,
     };
@@ -145,7 +145,7 @@ fn training_is_deterministic_per_seed_and_split_by_condition() {
     let rows: usize = prepared()
         .iter()
         .filter(|p| train_ids.contains(&p.id))
-        .map(|p| config(7).sampling.indices(&p.inputs.t).len())
+        .map(|p| config(7).schedule.sampling.indices(&p.inputs.t).len())
         .sum();
     assert_eq!(a.info.samples, rows);
     // Held out: it generalizes to a condition it never saw.
@@ -226,15 +226,15 @@ fn on_a_gust_and_a_damaged_wing_the_hybrid_beats_the_phase_regression() {
     let (train_ids, _) = split();
     // The phase regression on the same training conditions and target.
     let mut cfg = TrainConfig::new(Preset::PaperMethod, FeatureSet::Phase);
-    cfg.epochs = 30;
-    cfg.seed = 7;
-    cfg.sampling = config(7).sampling;
+    cfg.schedule.epochs = 30;
+    cfg.schedule.seed = 7;
+    cfg.schedule.sampling = config(7).schedule.sampling;
     let mut data = Dataset::new(FeatureSet::Phase, FeatureSet::Phase.default_inputs());
     for p in prepared().iter().filter(|p| train_ids.contains(&p.id)) {
         let log = &grid()[p.id].1;
         let feats =
             features_from_log(log, FeatureSet::Phase, &sim::aerobat_model().unwrap()).unwrap();
-        data.add(p.id, &feats, &p.target, &p.inputs.t, &cfg.sampling)
+        data.add(p.id, &feats, &p.target, &p.inputs.t, &cfg.schedule.sampling)
             .unwrap();
     }
     let phase = learn::train(&data, &cfg, None).unwrap();

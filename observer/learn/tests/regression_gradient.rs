@@ -105,10 +105,10 @@ fn tiny_dataset_is_overfit_to_near_zero_loss() {
     assert_eq!(data.len(), 48);
     let mut cfg = TrainConfig::new(Preset::PaperMethod, FeatureSet::Phase);
     cfg.hidden = vec![32, 32];
-    cfg.epochs = 3000;
-    cfg.batch_size = 16;
-    cfg.learning_rate = 3e-3;
-    cfg.sampling = sampling;
+    cfg.schedule.epochs = 3000;
+    cfg.schedule.batch_size = 16;
+    cfg.schedule.learning_rate = 3e-3;
+    cfg.schedule.sampling = sampling;
     let model = train(&data, &cfg, None).expect("train");
     let history = &model.info.loss_history;
     let first = history[0];

@@ -24,9 +24,9 @@ fn small_data(set: FeatureSet) -> Dataset {
 
 fn quick(preset: Preset, set: FeatureSet, seed: u64) -> Trained {
     let mut cfg = TrainConfig::new(preset, set);
-    cfg.epochs = 3;
-    cfg.batch_size = 32;
-    cfg.seed = seed;
+    cfg.schedule.epochs = 3;
+    cfg.schedule.batch_size = 32;
+    cfg.schedule.seed = seed;
     train(&small_data(set), &cfg, None).expect("train")
 }
 

@@ -73,8 +73,8 @@ fn no_sample_of_a_test_condition_is_seen_in_training() {
         assert!(!from_test, "row {i} carries a test condition's features");
     }
     let mut cfg = TrainConfig::new(Preset::PaperMethod, FeatureSet::Phase);
-    cfg.epochs = 2;
-    cfg.sampling = sampling;
+    cfg.schedule.epochs = 2;
+    cfg.schedule.sampling = sampling;
     let model = train(&data, &cfg, None).expect("train");
     assert_eq!(model.info.train_conditions, train_ids);
     assert!(

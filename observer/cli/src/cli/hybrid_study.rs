@@ -179,14 +179,14 @@ pub fn train(
         .par_iter()
         .map(|v| -> Result<(Variant, Hybrid), BoxError> {
             let mut cfg = HybridConfig::new(v.head, v.inputs);
-            cfg.seed = seed;
+            cfg.schedule.seed = seed;
             // The training samples were selected when the inputs were built.
-            cfg.sampling = Sampling {
+            cfg.schedule.sampling = Sampling {
                 downsample: 1,
                 warmup_s: 0.0,
             };
             if let Some(e) = epochs {
-                cfg.epochs = e;
+                cfg.schedule.epochs = e;
             }
             let logs: Vec<TrainingLog<'_>> = train
                 .iter()

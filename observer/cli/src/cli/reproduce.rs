@@ -142,12 +142,12 @@ pub fn run(args: Args) -> CliResult {
         ("regression_phase", FeatureSet::Phase),
     ] {
         let mut cfg = TrainConfig::new(Preset::PaperResults, set);
-        cfg.seed = args.seed;
+        cfg.schedule.seed = args.seed;
         if args.quick {
-            cfg.epochs = 6;
+            cfg.schedule.epochs = 6;
         }
         if let Some(e) = args.epochs {
-            cfg.epochs = e;
+            cfg.schedule.epochs = e;
         }
         let mut data = Dataset::new(set, regression::input_names(set, &model)?);
         for c in conditions
@@ -158,13 +158,13 @@ pub fn run(args: Args) -> CliResult {
                 FeatureSet::Paper => &c.paper,
                 FeatureSet::Phase => &c.phase,
             };
-            data.add(c.entry.id, feats, &c.measured, &c.t, &cfg.sampling)?;
+            data.add(c.entry.id, feats, &c.measured, &c.t, &cfg.schedule.sampling)?;
         }
         eprintln!(
             "[3/5] train {name}: {} features, hidden {:?}, {} epochs on {} samples of {} conditions",
             set.len(),
             cfg.hidden,
-            cfg.epochs,
+            cfg.schedule.epochs,
             data.len(),
             train_ids.len()
         );

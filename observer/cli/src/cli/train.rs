@@ -128,11 +128,11 @@ pub fn run(args: Args) -> CliResult {
     if let Some(h) = &args.hidden {
         cfg.hidden = h.clone();
     }
-    cfg.epochs = args.epochs;
-    cfg.seed = args.seed;
-    cfg.batch_size = args.batch_size;
-    cfg.learning_rate = args.learning_rate;
-    cfg.sampling = Sampling {
+    cfg.schedule.epochs = args.epochs;
+    cfg.schedule.seed = args.seed;
+    cfg.schedule.batch_size = args.batch_size;
+    cfg.schedule.learning_rate = args.learning_rate;
+    cfg.schedule.sampling = Sampling {
         downsample: args.downsample,
         warmup_s: args.warmup,
     };
@@ -163,7 +163,7 @@ pub fn run(args: Args) -> CliResult {
     let inputs: Vec<&std::path::Path> = inputs.iter().map(PathBuf::as_path).collect();
     observer::output::ensure_not_input(&args.out, &inputs)?;
     let ids: Vec<usize> = entries.iter().map(|e| e.id).collect();
-    let (train_ids, test_ids) = split_conditions(&ids, cfg.test_fraction, cfg.seed);
+    let (train_ids, test_ids) = split_conditions(&ids, cfg.test_fraction, cfg.schedule.seed);
     let pick = |set: &[usize]| -> Vec<_> {
         entries
             .iter()
@@ -177,7 +177,7 @@ pub fn run(args: Args) -> CliResult {
         entries.len(),
         train_ids.len(),
         test_ids.len(),
-        cfg.seed,
+        cfg.schedule.seed,
         cfg.features,
         cfg.hidden,
         args.target
@@ -199,15 +199,15 @@ pub fn run(args: Args) -> CliResult {
         &train_entries,
         cfg.features,
         &input_names,
-        &cfg.sampling,
+        &cfg.schedule.sampling,
         target,
     )?;
     spinner.finish_and_clear();
     eprintln!(
         "train: {} rows (every {}-th sample after {} s)",
         data.len(),
-        cfg.sampling.downsample,
-        cfg.sampling.warmup_s
+        cfg.schedule.sampling.downsample,
+        cfg.schedule.sampling.warmup_s
     );
 
     let bar = super::Bar::new("train", "epochs");
@@ -216,7 +216,7 @@ pub fn run(args: Args) -> CliResult {
     model.info.test_conditions = test_ids.clone();
     eprintln!(
         "train: {} epochs in {:.1} s, final loss (normalized MSE) {:.4e}",
-        cfg.epochs,
+        cfg.schedule.epochs,
         model.info.seconds,
         model.info.loss_history.last().copied().unwrap_or(f64::NAN)
     );
@@ -240,7 +240,7 @@ pub fn run(args: Args) -> CliResult {
             &model,
             &args.data,
             &test_entries,
-            cfg.sampling.warmup_s,
+            cfg.schedule.sampling.warmup_s,
             &fns,
         )?;
         eprintln!(
