@@ -18,9 +18,13 @@
 //!   side's joint torques by least squares ([`CopFit`]). Force = the sum over both sides;
 //!   torque is NaN (not estimated).
 //!
-//! Centre of pressure of a plate (Joints mode): on its quarter-chord line, at the spanwise
-//! station y_cp = ∫ y r² dA / ∫ r² dA, with r the distance from the side's shoulder in the
-//! zero pose: the centroid of a load growing like r² (flapping velocity ∝ r).
+//! Centres of pressure of a plate (Joints mode, [`CentreOfPressure`]): on its quarter-chord
+//! line. By default the normal component acts, per sample, at the centroid of the flat-plate
+//! normal load |u⊥| u_n along the span (u⊥: the blade-element air velocity from the logged
+//! kinematics and the log's wind), and the chordwise component at the fixed station
+//! y_cp = ∫ y r² dA / ∫ r² dA, with r the distance from the side's shoulder in the zero pose
+//! (the centroid of a load growing like r², flapping velocity ∝ r).
+//! [`CentreOfPressure::Fixed`] puts both components at that fixed station.
 //!
 //! Offline processing ([`Options`]): a recorded log can be processed non-causally, which
 //! removes the two largest errors of the real-time observer on the tethered rig (measured in
@@ -142,6 +146,8 @@ pub struct Options {
     pub velocity: Velocity,
     /// Residual filtering.
     pub smoothing: Smoothing,
+    /// Where [`Mode::Joints`] puts each plate's force.
+    pub centre: CentreOfPressure,
 }
 
 /// Default observer gain (rad/s) of [`Options::offline`].
@@ -159,6 +165,7 @@ impl Options {
             gain,
             velocity: Velocity::Log,
             smoothing: Smoothing::Causal,
+            centre: CentreOfPressure::Kinematic,
         }
     }
 
@@ -184,6 +191,7 @@ impl Options {
                 half_window_s: crate::filters::DEFAULT_ZERO_PHASE_HALF_WINDOW_S,
             },
             smoothing: Smoothing::ZeroPhase,
+            centre: CentreOfPressure::Kinematic,
         }
     }
 }
@@ -324,8 +332,12 @@ struct Side {
 #[derive(Clone, Debug)]
 struct SidePlate {
     body: usize,
-    /// Centre of pressure in `body`'s frame (the plate lies in the body's x–y plane).
+    /// Fixed centre of pressure in `body`'s frame (the plate lies in the body's x–y plane).
     point: Vector3<f64>,
+    /// The plate's strips (body y, area), as the model's `aero` section cuts it.
+    strips: Vec<(f64, f64)>,
+    /// The plate's span: its lowest and highest body y.
+    span: (f64, f64),
     /// Per entry of [`Side::coords`]: whether that coordinate's joint is on the path to `body`.
     moved_by: Vec<bool>,
 }
@@ -404,6 +416,8 @@ fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
             plates.push(SidePlate {
                 body: surf.body,
                 point: Vector3::new(surf.x_le - 0.25 * surf.chord, wy / w, 0.0),
+                strips: aero.strips_of(surf).collect(),
+                span: (surf.y_start.min(surf.y_end), surf.y_start.max(surf.y_end)),
                 moved_by: coords.iter().map(|&c| moves(c, surf.body)).collect(),
             });
         }
@@ -425,23 +439,92 @@ fn sides(model: &Model, kin: &Kinematics) -> Result<Vec<Side>, String> {
 /// component becomes almost unobservable; without the cut-off the fit spikes there.
 pub const COP_RANK_TOLERANCE: f64 = 0.1;
 
+/// Where the Joints-mode fit puts each plate's two force components (normal and chordwise):
+/// on the plate's quarter-chord line, at spanwise stations that are fixed or follow the motion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CentreOfPressure {
+    /// Both components at y_cp = ∫ y r² dA / ∫ r² dA in the zero pose (r: distance from the
+    /// shoulder): the centroid of a load growing like r², as a pure flapping rotation about the
+    /// shoulder gives.
+    Fixed,
+    /// The default. The normal component acts, per sample, at the centroid of the flat-plate
+    /// normal load, y_n = ∫ y |u⊥| u_n dA / ∫ |u⊥| u_n dA, clamped to the plate's span; the
+    /// chordwise component stays at the fixed station. u⊥ is the air velocity relative to the
+    /// quarter-chord line in the plate's chord–normal plane (the blade-element flow), computed
+    /// from the logged configuration and velocities (flapping, folding, the base's motion) and
+    /// the log's `wind_mps`; u_n is its normal part.
+    ///
+    /// Why: a flat plate's force is nearly normal to it, with a magnitude ½ρ|u⊥|² C_N(α) where
+    /// C_N grows like sin α = |u_n|/|u⊥|, so the normal load per area goes like |u⊥| u_n, signed
+    /// by the face the air hits. That takes no lift or drag coefficient, only the kinematics and
+    /// the plate's geometry. Over a wingbeat the flow changes along the span (the wind dominates
+    /// near the shoulder, the flapping at the tip), so the load's centroid moves; where the load
+    /// changes sign along the span its centroid leaves the plate, and the nearest edge is the
+    /// best single station. No physical law of this kind is known for the small chordwise
+    /// force, so it keeps the fixed station. Checked on the nominal training conditions only
+    /// (`cargo run --release -p learn --example cop_validation`; the README's hybrid section
+    /// gives the numbers).
+    #[default]
+    Kinematic,
+}
+
+/// The normal component's station of [`CentreOfPressure::Kinematic`] on `plate`, in its
+/// body's frame, after `kin.update` with the velocities; `wind` is the air's velocity (world).
+fn normal_load_centre(f: &Frames, plate: &SidePlate, wind: &Vector3<f64>) -> Vector3<f64> {
+    let b = plate.body;
+    let r = &f.rotation[b];
+    let x_q = plate.point.x;
+    // Body frame (chord e1, span e2, normal e3): at (x_q, y, 0) the air moves at
+    // u = U − ω × (x_q, y, 0), so u_x = U_x + ω_z y and u_z = U_z + ω_y x_q − ω_x y.
+    let air = r.tr_mul(&(wind - f.velocity[b]));
+    let w = r.tr_mul(&f.omega[b]);
+    let (mut load, mut moment, mut scale) = (0.0, 0.0, 0.0);
+    for &(y, area) in &plate.strips {
+        let ux = air.x + w.z * y;
+        let uz = air.z + w.y * x_q - w.x * y;
+        let speed2 = ux * ux + uz * uz;
+        let l = area * speed2.sqrt() * uz;
+        load += l;
+        moment += l * y;
+        scale += area * speed2;
+    }
+    // A load that cancels over the span (relative to its parts) has no centroid to speak of.
+    if load.abs() > 1e-9 * scale && load.is_finite() && moment.is_finite() {
+        Vector3::new(x_q, (moment / load).clamp(plate.span.0, plate.span.1), 0.0)
+    } else {
+        plate.point
+    }
+}
+
 /// Least-squares plate forces of one side from its aerodynamic joint torques (joint rows of r):
-/// per plate, a normal and a chordwise component at the plate's centre of pressure, so
-/// τ_c = Σ_plates (axis_c × (x_p − pivot_c)) · (λ_n n_p + λ_t t_p) over the coordinates c that
-/// move the plate. Truncated-SVD pseudo-inverse ([`COP_RANK_TOLERANCE`]). Returns the side's
-/// total force (world).
-fn fit_side(kin: &Kinematics, f: &Frames, side: &Side, r_joints: &[f64]) -> Vector3<f64> {
+/// per plate, a normal and a chordwise component at their centres of pressure x_n and x_t, so
+/// τ_c = Σ_plates (axis_c × (x_n − pivot_c)) · λ_n n_p + (axis_c × (x_t − pivot_c)) · λ_t t_p
+/// over the coordinates c that move the plate. Truncated-SVD pseudo-inverse ([`COP_RANK_TOLERANCE`]). `wind`: the air's
+/// velocity (world) for [`CentreOfPressure::Kinematic`], `None` for the fixed stations.
+/// Returns the side's total force (world).
+fn fit_side(
+    kin: &Kinematics,
+    f: &Frames,
+    side: &Side,
+    wind: Option<&Vector3<f64>>,
+    r_joints: &[f64],
+) -> Vector3<f64> {
     let mut a = SMatrix::<f64, MAX_SIDE_COORDS, { 2 * MAX_SIDE_PLATES }>::zeros();
     let mut b = SVector::<f64, MAX_SIDE_COORDS>::zeros();
     let mut dirs = [Vector3::zeros(); 2 * MAX_SIDE_PLATES];
     for (p, plate) in side.plates.iter().enumerate() {
         let rot = &f.rotation[plate.body];
-        let x = f.origin[plate.body] + rot * plate.point;
+        // Stations of the normal and the chordwise component.
+        let points = match wind {
+            None => [plate.point; 2],
+            Some(wind) => [normal_load_centre(f, plate, wind), plate.point],
+        };
         // Plate normal (body e3) and chord direction (body e1).
         for (k, dir) in [rot.column(2).into_owned(), rot.column(0).into_owned()]
             .into_iter()
             .enumerate()
         {
+            let x = f.origin[plate.body] + rot * points[k];
             dirs[2 * p + k] = dir;
             for (row, &c) in side.coords.iter().enumerate() {
                 if plate.moved_by[row] {
@@ -461,6 +544,23 @@ fn fit_side(kin: &Kinematics, f: &Frames, side: &Side, r_joints: &[f64]) -> Vect
     dirs.iter().zip(lambda.iter()).map(|(d, l)| d * *l).sum()
 }
 
+/// What one Joints-mode fit needs besides the torques: the configuration (R_B, p_B, θ), the
+/// generalized velocity v and the wind (the log's `wind_mps`, air moving along −e1 of the
+/// world). The velocity and the wind matter only to [`CentreOfPressure::Kinematic`].
+#[derive(Clone, Copy, Debug)]
+pub struct FitState<'a> {
+    /// R_B, body → world.
+    pub rotation: &'a Matrix3<f64>,
+    /// p_B (world).
+    pub position: &'a Vector3<f64>,
+    /// θ, one per coordinate.
+    pub joints: &'a [f64],
+    /// v = [ω_B, ṗ_B, θ̇].
+    pub v: &'a [f64],
+    /// Wind speed (m/s).
+    pub wind_mps: f64,
+}
+
 /// The Joints-mode map from aerodynamic joint torques to one in-plane force per plate at each
 /// plate's centre of pressure (see the module documentation), for any model with `aero`
 /// surfaces.
@@ -469,21 +569,33 @@ pub struct CopFit {
     kin: Kinematics,
     frames: Frames,
     sides: Vec<Side>,
+    centre: CentreOfPressure,
     /// Scratch for [`CopFit::fit`] (kept so that a fit per sample does not allocate).
     per_side: Vec<Vector3<f64>>,
 }
 
 impl CopFit {
-    /// Finds the sides and their centres of pressure.
+    /// Finds the sides; the plates' forces act at the default [`CentreOfPressure::Kinematic`].
     pub fn new(model: &Model) -> Result<Self, Error> {
+        Self::with_centre(model, CentreOfPressure::default())
+    }
+
+    /// Finds the sides; the plates' forces act at `centre`.
+    pub fn with_centre(model: &Model, centre: CentreOfPressure) -> Result<Self, Error> {
         let kin = Kinematics::new(model);
         let sides = sides(model, &kin)?;
         Ok(CopFit {
             frames: kin.frames(),
             kin,
             sides,
+            centre,
             per_side: Vec::new(),
         })
+    }
+
+    /// Where the plates' forces act.
+    pub fn centre(&self) -> CentreOfPressure {
+        self.centre
     }
 
     /// Per side: its coordinates (root to wing) and the bodies of its plates, in fit order.
@@ -494,7 +606,7 @@ impl CopFit {
             .collect()
     }
 
-    /// Every plate's body and centre of pressure in that body's frame, side by side.
+    /// Every plate's body and fixed centre of pressure in that body's frame, side by side.
     pub fn centres(&self) -> Vec<(usize, Vector3<f64>)> {
         self.sides
             .iter()
@@ -506,34 +618,30 @@ impl CopFit {
     /// order, written to `out`.
     pub fn fit_sides(
         &mut self,
-        rotation: &Matrix3<f64>,
-        position: &Vector3<f64>,
-        joints: &[f64],
-        v: &[f64],
+        state: &FitState<'_>,
         tau_joints: &[f64],
         out: &mut Vec<Vector3<f64>>,
     ) {
-        self.kin
-            .update(&mut self.frames, rotation, position, joints, v);
+        self.kin.update(
+            &mut self.frames,
+            state.rotation,
+            state.position,
+            state.joints,
+            state.v,
+        );
+        let wind = Vector3::new(-state.wind_mps, 0.0, 0.0);
+        let moving = (self.centre == CentreOfPressure::Kinematic).then_some(&wind);
         out.clear();
         for s in &self.sides {
-            out.push(fit_side(&self.kin, &self.frames, s, tau_joints));
+            out.push(fit_side(&self.kin, &self.frames, s, moving, tau_joints));
         }
     }
 
     /// Total force (world) of the per-side least-squares fit to the joint torques `tau_joints`
-    /// (one per coordinate) at configuration (R_B, p_B, θ) and velocity v: the sum of
-    /// [`CopFit::fit_sides`], in side order.
-    pub fn fit(
-        &mut self,
-        rotation: &Matrix3<f64>,
-        position: &Vector3<f64>,
-        joints: &[f64],
-        v: &[f64],
-        tau_joints: &[f64],
-    ) -> Vector3<f64> {
+    /// (one per coordinate) at `state`: the sum of [`CopFit::fit_sides`], in side order.
+    pub fn fit(&mut self, state: &FitState<'_>, tau_joints: &[f64]) -> Vector3<f64> {
         let mut per_side = std::mem::take(&mut self.per_side);
-        self.fit_sides(rotation, position, joints, v, tau_joints, &mut per_side);
+        self.fit_sides(state, tau_joints, &mut per_side);
         let mut total = Vector3::zeros();
         for f in &per_side {
             total += f;
@@ -715,10 +823,13 @@ where
         Vec::new()
     };
     let mut obs = MomentumObserver::<D, NV>::uniform(opts.gain, 1.0 / h)?;
-    let mut cop = if mode == Mode::Joints {
-        Some(CopFit::new(model)?)
+    let (mut cop, wind) = if mode == Mode::Joints {
+        (
+            Some(CopFit::with_centre(model, opts.centre)?),
+            col("wind_mps")?,
+        )
     } else {
-        None
+        (None, t)
     };
     let n = log.len();
     let config = |k: usize| {
@@ -778,13 +889,14 @@ where
             }
             Some(c) => {
                 let (cfg, v) = config(k);
-                let total = c.fit(
-                    &cfg.rotation,
-                    &cfg.position,
-                    cfg.joints.as_slice(),
-                    v.as_slice(),
-                    &r.as_slice()[6..],
-                );
+                let state = FitState {
+                    rotation: &cfg.rotation,
+                    position: &cfg.position,
+                    joints: cfg.joints.as_slice(),
+                    v: v.as_slice(),
+                    wind_mps: wind[k],
+                };
+                let total = c.fit(&state, &r.as_slice()[6..]);
                 out.force.push([total.x, total.y, total.z]);
                 out.torque.push([f64::NAN; 3]);
             }

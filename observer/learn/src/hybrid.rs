@@ -655,7 +655,7 @@ pub fn inputs_from_estimate(
 ) -> Result<HybridInputs, Error> {
     use observer::estimate::Velocity;
     use observer::log::{q_column, qd_column};
-    let mut cop = observer::estimate::CopFit::new(model)?;
+    let mut cop = observer::estimate::CopFit::with_centre(model, opts.centre)?;
     let layout = cop.side_layout();
     let joints_per_side = layout.first().map_or(0, |s| s.0.len());
     let plates = layout.first().map_or(0, |s| s.1.len());
@@ -695,7 +695,8 @@ pub fn inputs_from_estimate(
         }
     };
     let base: Vec<&[f64]> = [
-        "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "px", "py", "pz",
+        "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "px", "py", "pz", "wx",
+        "wy", "wz", "vx", "vy", "vz",
     ]
     .iter()
     .map(|c| log.require(c))
@@ -717,18 +718,29 @@ pub fn inputs_from_estimate(
         dirs: Vec::with_capacity(n * sides * plates * 6),
         cop: Vec::with_capacity(n * sides * 3),
     };
+    let wind = log.require("wind_mps")?;
     let mut side_forces = Vec::with_capacity(sides);
-    let zeros = vec![0.0; nv];
     let mut theta = vec![0.0; nj];
+    let mut v = vec![0.0; nv];
     for k in 0..n {
         let rot = nalgebra::Matrix3::from_fn(|i, j| base[3 * i + j][k]);
         let pos = nalgebra::Vector3::new(base[9][k], base[10][k], base[11][k]);
         for (c, th) in theta.iter_mut().enumerate() {
             *th = q[c][k];
         }
-        kin.update(&mut frames, &rot, &pos, &theta, &zeros);
+        for (i, vi) in v.iter_mut().enumerate() {
+            *vi = if i < 6 { base[12 + i][k] } else { qd[i - 6][k] };
+        }
+        kin.update(&mut frames, &rot, &pos, &theta, &v);
         let r = &joints.residual[k * nv + 6..(k + 1) * nv];
-        cop.fit_sides(&rot, &pos, &theta, &zeros, r, &mut side_forces);
+        let state = observer::estimate::FitState {
+            rotation: &rot,
+            position: &pos,
+            joints: &theta,
+            v: &v,
+            wind_mps: wind[k],
+        };
+        cop.fit_sides(&state, r, &mut side_forces);
         for f in &side_forces {
             out.cop.extend(f.iter());
         }

@@ -154,6 +154,7 @@ fn options(s: &Settings) -> Result<(Mode, Options), Error> {
             gain: s.gain,
             velocity,
             smoothing,
+            centre: observer::estimate::CentreOfPressure::default(),
         },
     ))
 }

@@ -213,6 +213,14 @@ pub struct AeroData {
     moment: Vec<Vector3<f64>>,
 }
 
+impl AeroData {
+    /// The aerodynamic force (world) on body `b` from the last [`Aero::evaluate`]: what the
+    /// tests compare a per-side estimate with.
+    pub fn body_force(&self, b: usize) -> Vector3<f64> {
+        self.force[b]
+    }
+}
+
 impl Aero {
     /// The aerodynamics of the model's `aero` section (validated when the model was parsed,
     /// `model::plates`); an error names the model when it has none.

@@ -232,13 +232,14 @@ fn joints_only_gap_is_the_centre_of_pressure_model() {
             return;
         }
         let q = &s.state.q;
-        let f = cop.fit(
-            &q.rotation,
-            &q.position,
-            q.joints.as_slice(),
-            s.state.v.as_slice(),
-            &s.tau_aero.as_slice()[6..],
-        );
+        let state = observer::estimate::FitState {
+            rotation: &q.rotation,
+            position: &q.position,
+            joints: q.joints.as_slice(),
+            v: s.state.v.as_slice(),
+            wind_mps: COND.wind_mps,
+        };
+        let f = cop.fit(&state, &s.tau_aero.as_slice()[6..]);
         for i in 0..3 {
             se[i] += (f[i] - s.aero.force[i]).powi(2);
             st[i] += s.aero.force[i].powi(2);

@@ -185,6 +185,7 @@ impl EstimateArgs {
             gain: self.gain,
             velocity,
             smoothing,
+            centre: observer::estimate::CentreOfPressure::default(),
         })
     }
 }
