@@ -50,6 +50,8 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
 use super::Error;
+use observer::estimate::{CentreOfPressure, CopFit};
+
 use super::adam::Adam;
 use super::mlp::{self, Mlp, Workspace};
 use super::norm::Normalization;
@@ -178,7 +180,10 @@ pub struct HybridInputs {
     pub qd: Vec<f64>,
     /// Plate normal then chord direction (world), `[sample][side][plate][normal, chord][xyz]`.
     pub dirs: Vec<f64>,
-    /// The joints-only observer's force of each side (world, N), `[sample][side][xyz]`.
+    /// The physics part of each side's force (world, N), `[sample][side][xyz]`: x and z from
+    /// the centre-of-pressure fit at the fixed stations ([`CentreOfPressure::Fixed`]), y from
+    /// the fit at the estimate's centres (the joints-only observer's, by default
+    /// [`CentreOfPressure::Kinematic`]). See [`inputs_from_estimate`].
     pub cop: Vec<f64>,
 }
 
@@ -655,7 +660,11 @@ pub fn inputs_from_estimate(
 ) -> Result<HybridInputs, Error> {
     use observer::estimate::Velocity;
     use observer::log::{q_column, qd_column};
-    let mut cop = observer::estimate::CopFit::with_centre(model, opts.centre)?;
+    // The lateral force is the physics' alone (no symmetric training set can correct it), so it
+    // comes from the better-validated centres; the x–z baseline that the network corrects stays
+    // the fixed-station fit, a function of the configuration only.
+    let mut cop = CopFit::with_centre(model, opts.centre)?;
+    let mut cop_xz = CopFit::with_centre(model, CentreOfPressure::Fixed)?;
     let layout = cop.side_layout();
     let joints_per_side = layout.first().map_or(0, |s| s.0.len());
     let plates = layout.first().map_or(0, |s| s.1.len());
@@ -720,6 +729,7 @@ pub fn inputs_from_estimate(
     };
     let wind = log.require("wind_mps")?;
     let mut side_forces = Vec::with_capacity(sides);
+    let mut xz_forces = Vec::with_capacity(sides);
     let mut theta = vec![0.0; nj];
     let mut v = vec![0.0; nv];
     for k in 0..n {
@@ -741,8 +751,9 @@ pub fn inputs_from_estimate(
             wind_mps: wind[k],
         };
         cop.fit_sides(&state, r, &mut side_forces);
-        for f in &side_forces {
-            out.cop.extend(f.iter());
+        cop_xz.fit_sides(&state, r, &mut xz_forces);
+        for (f, g) in side_forces.iter().zip(&xz_forces) {
+            out.cop.extend([g.x, f.y, g.z]);
         }
         for (coords, bodies) in &layout {
             for &c in coords {
