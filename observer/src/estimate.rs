@@ -614,6 +614,32 @@ impl CopFit {
             .collect()
     }
 
+    /// Every plate's body and the stations (body frame) of its normal and chordwise components
+    /// at `state`, side by side: what [`CopFit::fit_sides`] uses there.
+    pub fn stations(&mut self, state: &FitState<'_>) -> Vec<(usize, [Vector3<f64>; 2])> {
+        self.kin.update(
+            &mut self.frames,
+            state.rotation,
+            state.position,
+            state.joints,
+            state.v,
+        );
+        let wind = Vector3::new(-state.wind_mps, 0.0, 0.0);
+        let frames = &self.frames;
+        let centre = self.centre;
+        self.sides
+            .iter()
+            .flat_map(|s| s.plates.iter())
+            .map(|p| {
+                let normal = match centre {
+                    CentreOfPressure::Fixed => p.point,
+                    CentreOfPressure::Kinematic => normal_load_centre(frames, p, &wind),
+                };
+                (p.body, [normal, p.point])
+            })
+            .collect()
+    }
+
     /// [`CopFit::fit`] side by side: each side's force (world), in [`CopFit::side_layout`]
     /// order, written to `out`.
     pub fn fit_sides(

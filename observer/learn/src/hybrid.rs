@@ -658,13 +658,27 @@ pub fn inputs_from_estimate(
     joints: &observer::estimate::Estimate,
     opts: &observer::estimate::Options,
 ) -> Result<HybridInputs, Error> {
+    inputs_from_estimate_with(model, log, joints, opts, CentreOfPressure::Fixed)
+}
+
+/// [`inputs_from_estimate`] with the x–z baseline of the physics part ([`HybridInputs::cop`])
+/// fitted at `xz_centre` instead of the fixed stations (the lateral part always uses the
+/// estimate's centres, `opts.centre`): for comparing baselines
+/// (`cargo run --release -p learn --example hybrid_baseline`).
+pub fn inputs_from_estimate_with(
+    model: &model::Model,
+    log: &observer::log::Log,
+    joints: &observer::estimate::Estimate,
+    opts: &observer::estimate::Options,
+    xz_centre: CentreOfPressure,
+) -> Result<HybridInputs, Error> {
     use observer::estimate::Velocity;
     use observer::log::{q_column, qd_column};
     // The lateral force is the physics' alone (no symmetric training set can correct it), so it
     // comes from the better-validated centres; the x–z baseline that the network corrects stays
     // the fixed-station fit, a function of the configuration only.
     let mut cop = CopFit::with_centre(model, opts.centre)?;
-    let mut cop_xz = CopFit::with_centre(model, CentreOfPressure::Fixed)?;
+    let mut cop_xz = CopFit::with_centre(model, xz_centre)?;
     let layout = cop.side_layout();
     let joints_per_side = layout.first().map_or(0, |s| s.0.len());
     let plates = layout.first().map_or(0, |s| s.1.len());

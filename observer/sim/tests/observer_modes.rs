@@ -258,3 +258,154 @@ fn joints_only_gap_is_the_centre_of_pressure_model() {
     // The fit's model error is most of the gap.
     assert!(vec > 0.5 * observed && vec < observed + 0.05);
 }
+
+/// The kinematic normal-load station against closed forms: a pure plunge rotation in still air
+/// moves each strip along its normal at a speed ∝ its distance d from the plunge axis, so the
+/// normal load goes like d|d| and its centroid is Σ A y d|d| / Σ A d|d|; a uniform wind on a
+/// still plate loads every strip alike (centroid at mid-span). The chordwise station stays the
+/// fixed one in both.
+#[test]
+fn kinematic_normal_station_matches_closed_forms() {
+    use nalgebra::{Matrix3, Vector3};
+    use observer::estimate::{CentreOfPressure, CopFit, FitState};
+    let model = sim_support::model();
+    let plates = model::plates::Plates::from_model(&model).unwrap();
+    let mut cop = CopFit::with_centre(&model, CentreOfPressure::Kinematic).unwrap();
+    let fixed: Vec<_> = cop.centres();
+    let body = |name: &str| model.bodies.iter().position(|b| b.name == name).unwrap();
+    let (arm, wing) = (body("arm_L"), body("wing_L"));
+    // The wing's joint frame sits at the arm's y = wing_origin: its strips are that much further
+    // from the plunge axis (the arm's x axis through the shoulder) in the zero pose.
+    let wing_origin = model.bodies[wing].origin[1];
+    let plunge = model.coordinates.iter().position(|c| c == "p_L").unwrap();
+    let mut v = vec![0.0; 14];
+    v[6 + plunge] = 3.0;
+    let zero = vec![0.0; 8];
+    let (r, p) = (Matrix3::identity(), Vector3::zeros());
+    let state = FitState {
+        rotation: &r,
+        position: &p,
+        joints: &zero,
+        v: &v,
+        wind_mps: 0.0,
+    };
+    let stations = cop.stations(&state);
+    for (b, offset) in [(arm, 0.0), (wing, wing_origin)] {
+        let surf = plates.surfaces.iter().find(|s| s.body == b).unwrap();
+        let (mut num, mut den) = (0.0, 0.0);
+        for (y, area) in plates.strips_of(surf) {
+            let d = y + offset;
+            num += area * y * d * d.abs();
+            den += area * d * d.abs();
+        }
+        let (_, [normal, chord]) = stations.iter().find(|(pb, _)| *pb == b).unwrap();
+        let (_, fixed_point) = fixed.iter().find(|(pb, _)| *pb == b).unwrap();
+        assert!(
+            (normal.y - num / den).abs() < 1e-12,
+            "{}: {} vs {}",
+            model.bodies[b].name,
+            normal.y,
+            num / den
+        );
+        assert_eq!(normal.x, fixed_point.x);
+        assert_eq!(chord, fixed_point);
+    }
+    // Still plates, wind through them at a pitch: a uniform load.
+    let pitched = rbd::kinematics::rot_y((-10.0f64).to_radians());
+    let still = vec![0.0; 14];
+    let stations = cop.stations(&FitState {
+        rotation: &pitched,
+        position: &p,
+        joints: &zero,
+        v: &still,
+        wind_mps: 1.5,
+    });
+    for (b, [normal, _]) in &stations {
+        let surf = plates.surfaces.iter().find(|s| s.body == *b).unwrap();
+        let mid = 0.5 * (surf.y_start + surf.y_end);
+        assert!((normal.y - mid).abs() < 1e-12, "{} vs {mid}", normal.y);
+    }
+}
+
+/// Each side's force from the fit of the *true* aerodynamic joint torques against that side's
+/// true force, on two nominal conditions: the kinematic normal-load station lowers the per-side
+/// error on every axis, most on the lateral one (13 % → 7.5 % over the 64 training
+/// conditions, `cargo run --release -p learn --example cop_validation`).
+#[test]
+fn kinematic_centre_lowers_the_per_side_error() {
+    use nalgebra::Vector3;
+    use observer::estimate::{CentreOfPressure, CopFit, FitState};
+    let model = sim_support::model();
+    let centres = [CentreOfPressure::Fixed, CentreOfPressure::Kinematic];
+    let mut fits: Vec<CopFit> = centres
+        .iter()
+        .map(|&c| CopFit::with_centre(&model, c).unwrap())
+        .collect();
+    let layout = fits[0].side_layout();
+    let kin = rbd::kinematics::Kinematics::new(&model);
+    let mut frames = kin.frames();
+    // [centre][side][axis]: squared error and squared truth.
+    let (mut se, mut st) = ([[[0.0; 3]; 2]; 2], [[[0.0; 3]; 2]; 2]);
+    let opts = SimOptions {
+        seconds: 0.8,
+        ..Default::default()
+    };
+    let second = Condition {
+        freq_hz: 2.5,
+        wind_mps: 2.0,
+        pitch_deg: -20.0,
+    };
+    for cond in [COND, second] {
+        let mut sim = Simulator::<A, 8, 14>::new(&model).unwrap();
+        let aero = sim.aero().clone();
+        let mut data = aero.data();
+        let mut tau = vec![0.0; 14];
+        let gait = SineGait::from_model(&model, cond.freq_hz).unwrap();
+        let mut sides = Vec::new();
+        let mut k = 0;
+        sim.run(&cond, &opts, &gait, |s| {
+            k += 1;
+            if k <= SKIP || k % 5 != 0 {
+                return;
+            }
+            let q = &s.state.q;
+            let (th, v) = (q.joints.as_slice(), s.state.v.as_slice());
+            kin.update(&mut frames, &q.rotation, &q.position, th, v);
+            aero.evaluate(&kin, &frames, cond.wind_mps, &mut data, &mut tau);
+            let state = FitState {
+                rotation: &q.rotation,
+                position: &q.position,
+                joints: th,
+                v,
+                wind_mps: cond.wind_mps,
+            };
+            for (c, fit) in fits.iter_mut().enumerate() {
+                fit.fit_sides(&state, &s.tau_aero.as_slice()[6..], &mut sides);
+                for (side, (_, bodies)) in layout.iter().enumerate() {
+                    let truth: Vector3<f64> = bodies.iter().map(|&b| data.body_force(b)).sum();
+                    for a in 0..3 {
+                        se[c][side][a] += (sides[side][a] - truth[a]).powi(2);
+                        st[c][side][a] += truth[a].powi(2);
+                    }
+                }
+            }
+        })
+        .unwrap();
+    }
+    let n = |c: usize, side: usize, a: usize| (se[c][side][a] / st[c][side][a]).sqrt();
+    for side in 0..2 {
+        println!(
+            "side {side}: fixed {:.3} / {:.3} / {:.3}, kinematic {:.3} / {:.3} / {:.3}",
+            n(0, side, 0),
+            n(0, side, 1),
+            n(0, side, 2),
+            n(1, side, 0),
+            n(1, side, 1),
+            n(1, side, 2)
+        );
+        for a in 0..3 {
+            assert!(n(1, side, a) < n(0, side, a), "side {side} axis {a}");
+        }
+        assert!(n(1, side, 1) < 0.75 * n(0, side, 1), "side {side}: lateral");
+    }
+}
