@@ -59,21 +59,25 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let opts = Options::offline();
     let prepared: Vec<Prepared> = train
         .par_iter()
-        .map(|&id| -> Result<Prepared, Box<dyn std::error::Error + Send + Sync>> {
-            let log = sim::simulate_log::<A, 8, 14>(&model, &conds[id], &sim_opts, &sensors, id as u64)?;
-            let joints = estimate_log(&model, &log, Mode::Joints, &opts)?;
-            let target = estimate_log(&model, &log, Mode::LoadCell, &opts)?.force;
-            let inputs = BASELINES
-                .iter()
-                .map(|&c| hybrid::inputs_from_estimate_with(&model, &log, &joints, &opts, c))
-                .collect::<Result<_, _>>()?;
-            Ok(Prepared {
-                id,
-                inputs,
-                target,
-                truth: sim::truth_force(&log)?,
-            })
-        })
+        .map(
+            |&id| -> Result<Prepared, Box<dyn std::error::Error + Send + Sync>> {
+                let log = sim::simulate_log::<A, 8, 14>(
+                    &model, &conds[id], &sim_opts, &sensors, id as u64,
+                )?;
+                let joints = estimate_log(&model, &log, Mode::Joints, &opts)?;
+                let target = estimate_log(&model, &log, Mode::LoadCell, &opts)?.force;
+                let inputs = BASELINES
+                    .iter()
+                    .map(|&c| hybrid::inputs_from_estimate_with(&model, &log, &joints, &opts, c))
+                    .collect::<Result<_, _>>()?;
+                Ok(Prepared {
+                    id,
+                    inputs,
+                    target,
+                    truth: sim::truth_force(&log)?,
+                })
+            },
+        )
         .collect::<Result<_, _>>()?;
     for (b, baseline) in BASELINES.iter().enumerate() {
         let mut cfg = HybridConfig::new(Head::CopCorrection, InputGroups::HYBRID);

@@ -5,13 +5,22 @@
 //! The joint rows of the momentum observer's residual are the aerodynamic joint torques τ,
 //! estimated from encoders and motor commands only (no load cell; [`observer::estimate`], Joints
 //! mode). The joints-only observer turns them into one force per side by a least-squares fit
-//! at fixed centres of pressure (`F_cop`), which is where its error comes from. The hybrid
+//! at centres of pressure (`F_cop`), which is where its error comes from. The hybrid
 //! ([`Head::CopCorrection`]) keeps that fit and learns a correction that is linear in τ:
 //!
 //! ```text
 //! F_side = F_cop,side(τ) + s_F · C(x_side) · τ̃_side      (C: 2 × joints, world x and z)
 //! F      = Σ_sides F_side
 //! ```
+//!
+//! The physics part `F_cop` ([`HybridInputs::cop`]) takes its lateral component from the fit at
+//! the kinematic centres ([`observer::estimate::CentreOfPressure::Kinematic`], the joints-only
+//! observer's), which halves the per-side lateral error on the nominal training conditions
+//! (13.4 → 7.5 %, `cargo run --release -p learn --example cop_validation`), and its x and z
+//! components from the fit at the fixed stations, a function of the configuration only, which
+//! the network corrects better: on an inner split of the training conditions the hybrid reaches
+//! 3.7 / 1.5 % (Fx / Fz) on that baseline and 5.4 / 3.8 % on the kinematic one
+//! (`cargo run --release -p learn --example hybrid_baseline`).
 //!
 //! with τ̃ the side's torques over their training RMS and C the output of an MLP of the
 //! side's joint angles and velocities, the crank phase (sin φ, cos φ, sin 2φ, cos 2φ,

@@ -152,21 +152,26 @@ fn training_is_deterministic_per_seed_and_split_by_condition() {
     let p = prepared().iter().find(|p| p.id == test_ids[0]).unwrap();
     let truth = truth_target(&grid()[p.id].1).unwrap();
     let n = nrmse(&a.predict(&p.inputs).unwrap(), &truth);
+    // The fit the hybrid corrects in x and z: the joints-only fit at the fixed stations.
+    let fixed = Options {
+        centre: estimate::CentreOfPressure::Fixed,
+        ..Options::offline()
+    };
     let joints = estimate::estimate_log(
         &sim::aerobat_model().unwrap(),
         &grid()[p.id].1,
         Mode::Joints,
-        &Options::offline(),
+        &fixed,
     )
     .unwrap()
     .force;
     let j = nrmse(&joints, &truth);
-    eprintln!("held-out NRMSE hybrid {n:?}, joints-only {j:?}");
+    eprintln!("held-out NRMSE hybrid {n:?}, the fit it corrects {j:?}");
     // Five short training conditions are enough for the lift axis; the Fx correction needs
-    // the full grid (on this split it is worse than the joints-only fit: see the README).
+    // the full grid (on this split it is worse than the fit alone: see the README).
     assert!(
         n[2] < j[2],
-        "held-out NRMSE hybrid {n:?} vs joints-only {j:?}"
+        "held-out NRMSE hybrid {n:?} vs the fit it corrects {j:?}"
     );
 }
 
