@@ -496,6 +496,16 @@ fn normal_load_centre(f: &Frames, plate: &SidePlate, wind: &Vector3<f64>) -> Vec
     }
 }
 
+/// The stations (body frame) of `plate`'s normal and chordwise components: the fixed ones, or
+/// with the wind (world) of [`CentreOfPressure::Kinematic`] the normal one at the normal load's
+/// centroid.
+fn plate_stations(f: &Frames, plate: &SidePlate, wind: Option<&Vector3<f64>>) -> [Vector3<f64>; 2] {
+    match wind {
+        None => [plate.point; 2],
+        Some(wind) => [normal_load_centre(f, plate, wind), plate.point],
+    }
+}
+
 /// Least-squares plate forces of one side from its aerodynamic joint torques (joint rows of r):
 /// per plate, a normal and a chordwise component at their centres of pressure x_n and x_t, so
 /// τ_c = Σ_plates (axis_c × (x_n − pivot_c)) · λ_n n_p + (axis_c × (x_t − pivot_c)) · λ_t t_p
@@ -514,11 +524,7 @@ fn fit_side(
     let mut dirs = [Vector3::zeros(); 2 * MAX_SIDE_PLATES];
     for (p, plate) in side.plates.iter().enumerate() {
         let rot = &f.rotation[plate.body];
-        // Stations of the normal and the chordwise component.
-        let points = match wind {
-            None => [plate.point; 2],
-            Some(wind) => [normal_load_centre(f, plate, wind), plate.point],
-        };
+        let points = plate_stations(f, plate, wind);
         // Plate normal (body e3) and chord direction (body e1).
         for (k, dir) in [rot.column(2).into_owned(), rot.column(0).into_owned()]
             .into_iter()
@@ -617,6 +623,16 @@ impl CopFit {
     /// Every plate's body and the stations (body frame) of its normal and chordwise components
     /// at `state`, side by side: what [`CopFit::fit_sides`] uses there.
     pub fn stations(&mut self, state: &FitState<'_>) -> Vec<(usize, [Vector3<f64>; 2])> {
+        let wind = self.update(state);
+        self.sides
+            .iter()
+            .flat_map(|s| s.plates.iter())
+            .map(|p| (p.body, plate_stations(&self.frames, p, wind.as_ref())))
+            .collect()
+    }
+
+    /// The frames at `state`; the wind (world) when the stations follow the motion.
+    fn update(&mut self, state: &FitState<'_>) -> Option<Vector3<f64>> {
         self.kin.update(
             &mut self.frames,
             state.rotation,
@@ -624,20 +640,8 @@ impl CopFit {
             state.joints,
             state.v,
         );
-        let wind = Vector3::new(-state.wind_mps, 0.0, 0.0);
-        let frames = &self.frames;
-        let centre = self.centre;
-        self.sides
-            .iter()
-            .flat_map(|s| s.plates.iter())
-            .map(|p| {
-                let normal = match centre {
-                    CentreOfPressure::Fixed => p.point,
-                    CentreOfPressure::Kinematic => normal_load_centre(frames, p, &wind),
-                };
-                (p.body, [normal, p.point])
-            })
-            .collect()
+        (self.centre == CentreOfPressure::Kinematic)
+            .then(|| Vector3::new(-state.wind_mps, 0.0, 0.0))
     }
 
     /// [`CopFit::fit`] side by side: each side's force (world), in [`CopFit::side_layout`]
@@ -648,18 +652,16 @@ impl CopFit {
         tau_joints: &[f64],
         out: &mut Vec<Vector3<f64>>,
     ) {
-        self.kin.update(
-            &mut self.frames,
-            state.rotation,
-            state.position,
-            state.joints,
-            state.v,
-        );
-        let wind = Vector3::new(-state.wind_mps, 0.0, 0.0);
-        let moving = (self.centre == CentreOfPressure::Kinematic).then_some(&wind);
+        let wind = self.update(state);
         out.clear();
         for s in &self.sides {
-            out.push(fit_side(&self.kin, &self.frames, s, moving, tau_joints));
+            out.push(fit_side(
+                &self.kin,
+                &self.frames,
+                s,
+                wind.as_ref(),
+                tau_joints,
+            ));
         }
     }
 

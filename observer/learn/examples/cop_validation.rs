@@ -120,7 +120,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             simulator
                 .run(&cond, &sim_opts, &gait, |s| {
                     k += 1;
-                    if s.t < WARMUP_S || k % stride != 0 {
+                    if s.t < WARMUP_S || !k.is_multiple_of(stride) {
                         return;
                     }
                     let q = &s.state.q;

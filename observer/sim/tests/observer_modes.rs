@@ -365,7 +365,7 @@ fn kinematic_centre_lowers_the_per_side_error() {
         let mut k = 0;
         sim.run(&cond, &opts, &gait, |s| {
             k += 1;
-            if k <= SKIP || k % 5 != 0 {
+            if k <= SKIP || !k.is_multiple_of(5) {
                 return;
             }
             let q = &s.state.q;
