@@ -776,6 +776,51 @@ pub fn warnings(log: &Log, mode: Mode) -> Vec<String> {
     out
 }
 
+/// The joint velocities that `velocity` selects, one column per coordinate of `model`: the
+/// log's `qd_*` columns (borrowed), or re-estimated from its `q_*` columns by the centred
+/// least-squares slope of [`Velocity::ZeroPhase`] (its half window checked against
+/// [`MAX_ZERO_PHASE_HALF_WINDOW_S`]).
+pub fn joint_velocities<'a>(
+    model: &Model,
+    log: &'a Log,
+    velocity: Velocity,
+) -> Result<Vec<std::borrow::Cow<'a, [f64]>>, Error> {
+    use std::borrow::Cow;
+    match velocity {
+        Velocity::Log => Ok(model
+            .coordinates
+            .iter()
+            .map(|c| log.require(&qd_column(c)).map(Cow::Borrowed))
+            .collect::<Result<_, _>>()?),
+        Velocity::ZeroPhase { half_window_s } => {
+            if !(half_window_s.is_finite()
+                && half_window_s > 0.0
+                && half_window_s <= MAX_ZERO_PHASE_HALF_WINDOW_S)
+            {
+                return Err(format!(
+                    "zero-phase velocity: the half window must be in (0, \
+                     {MAX_ZERO_PHASE_HALF_WINDOW_S}] s, got {half_window_s} s"
+                )
+                .into());
+            }
+            let h = sample_interval(log)?;
+            let m = ((half_window_s / h).round() as usize).max(1);
+            model
+                .coordinates
+                .iter()
+                .map(|c| {
+                    let angles = log.require(&q_column(c))?;
+                    Ok(Cow::Owned(crate::filters::zero_phase_velocity(
+                        angles,
+                        1.0 / h,
+                        m,
+                    )))
+                })
+                .collect()
+        }
+    }
+}
+
 /// [`estimate_log`] for any floating-base compiled model `D` of `model`.
 pub fn estimate_log_with<D, const NJ: usize, const NV: usize>(
     model: &Model,
@@ -811,32 +856,8 @@ where
         .collect::<Result<_, _>>()?;
     let t = col("t")?;
     let h = sample_interval(log)?;
-    let reestimated: Vec<Vec<f64>>;
-    let qd: Vec<&[f64]> = match opts.velocity {
-        Velocity::Log => model
-            .coordinates
-            .iter()
-            .map(|c| col(&qd_column(c)))
-            .collect::<Result<_, _>>()?,
-        Velocity::ZeroPhase { half_window_s } => {
-            if !(half_window_s.is_finite()
-                && half_window_s > 0.0
-                && half_window_s <= MAX_ZERO_PHASE_HALF_WINDOW_S)
-            {
-                return Err(format!(
-                    "zero-phase velocity: the half window must be in (0, \
-                     {MAX_ZERO_PHASE_HALF_WINDOW_S}] s, got {half_window_s} s"
-                )
-                .into());
-            }
-            let m = ((half_window_s / h).round() as usize).max(1);
-            reestimated = q
-                .iter()
-                .map(|angles| crate::filters::zero_phase_velocity(angles, 1.0 / h, m))
-                .collect();
-            reestimated.iter().map(Vec::as_slice).collect()
-        }
-    };
+    let qd = joint_velocities(model, log, opts.velocity)?;
+    let qd: Vec<&[f64]> = qd.iter().map(|c| c.as_ref()).collect();
     let tau: Vec<&[f64]> = model
         .coordinates
         .iter()

@@ -681,8 +681,7 @@ pub fn inputs_from_estimate_with(
     opts: &observer::estimate::Options,
     xz_centre: CentreOfPressure,
 ) -> Result<HybridInputs, Error> {
-    use observer::estimate::Velocity;
-    use observer::log::{q_column, qd_column};
+    use observer::log::q_column;
     // The lateral force is the physics' alone (no symmetric training set can correct it), so it
     // comes from the better-validated centres; the x–z baseline that the network corrects stays
     // the fixed-station fit, a function of the configuration only.
@@ -704,28 +703,12 @@ pub fn inputs_from_estimate_with(
     if joints.residual.len() != n * nv {
         return Err(Error::new("hybrid: the estimate does not match the log"));
     }
-    let h = observer::estimate::sample_interval(log)?;
     let q: Vec<&[f64]> = model
         .coordinates
         .iter()
         .map(|c| log.require(&q_column(c)))
         .collect::<Result<_, _>>()?;
-    let re: Vec<Vec<f64>>;
-    let qd: Vec<&[f64]> = match opts.velocity {
-        Velocity::Log => model
-            .coordinates
-            .iter()
-            .map(|c| log.require(&qd_column(c)))
-            .collect::<Result<_, _>>()?,
-        Velocity::ZeroPhase { half_window_s } => {
-            let m = ((half_window_s / h).round() as usize).max(1);
-            re = q
-                .iter()
-                .map(|a| observer::filters::zero_phase_velocity(a, 1.0 / h, m))
-                .collect();
-            re.iter().map(Vec::as_slice).collect()
-        }
-    };
+    let qd = observer::estimate::joint_velocities(model, log, opts.velocity)?;
     let base: Vec<&[f64]> = [
         "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "px", "py", "pz", "wx",
         "wy", "wz", "vx", "vy", "vz",
