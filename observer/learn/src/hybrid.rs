@@ -5,13 +5,22 @@
 //! The joint rows of the momentum observer's residual are the aerodynamic joint torques τ,
 //! estimated from encoders and motor commands only (no load cell; [`observer::estimate`], Joints
 //! mode). The joints-only observer turns them into one force per side by a least-squares fit
-//! at fixed centres of pressure (`F_cop`), which is where its error comes from. The hybrid
+//! at centres of pressure (`F_cop`), which is where its error comes from. The hybrid
 //! ([`Head::CopCorrection`]) keeps that fit and learns a correction that is linear in τ:
 //!
 //! ```text
 //! F_side = F_cop,side(τ) + s_F · C(x_side) · τ̃_side      (C: 2 × joints, world x and z)
 //! F      = Σ_sides F_side
 //! ```
+//!
+//! The physics part `F_cop` ([`HybridInputs::cop`]) takes its lateral component from the fit at
+//! the kinematic centres ([`observer::estimate::CentreOfPressure::Kinematic`], the joints-only
+//! observer's), which halves the per-side lateral error on the nominal training conditions
+//! (13.4 → 7.5 %, `cargo run --release -p learn --example cop_validation`), and its x and z
+//! components from the fit at the fixed stations, a function of the configuration only, which
+//! the network corrects better: on an inner split of the training conditions the hybrid reaches
+//! 3.7 / 1.5 % (Fx / Fz) on that baseline and 5.4 / 3.8 % on the kinematic one
+//! (`cargo run --release -p learn --example hybrid_baseline`).
 //!
 //! with τ̃ the side's torques over their training RMS and C the output of an MLP of the
 //! side's joint angles and velocities, the crank phase (sin φ, cos φ, sin 2φ, cos 2φ,
@@ -49,10 +58,13 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
+use super::Error;
+use observer::estimate::{CentreOfPressure, CopFit};
+
 use super::adam::Adam;
 use super::mlp::{self, Mlp, Workspace};
 use super::norm::Normalization;
-use super::{Error, Sampling};
+use super::schedule::{Schedule, finish_epoch, validate_hidden};
 
 /// How the network's output becomes the plate force components λ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -105,53 +117,27 @@ pub struct HybridConfig {
     pub inputs: InputGroups,
     /// Hidden layer widths (SiLU).
     pub hidden: Vec<usize>,
-    /// Passes over the training samples.
-    pub epochs: usize,
-    /// Samples per Adam step (each gives one network row per side).
-    pub batch_size: usize,
-    /// Initial Adam learning rate.
-    pub learning_rate: f64,
-    /// The rate decays along a cosine to `learning_rate · final_lr_fraction`.
-    pub final_lr_fraction: f64,
-    /// Seed of the initialization and the shuffling.
-    pub seed: u64,
-    /// Which samples of each log are trained on.
-    pub sampling: Sampling,
+    /// Epochs, batch (samples per Adam step, each giving one network row per side), learning
+    /// rate, seed and sampled rows.
+    pub schedule: Schedule,
 }
 
-/// Default epochs of the hybrid.
-pub const DEFAULT_HYBRID_EPOCHS: usize = 40;
-
 impl HybridConfig {
-    /// A configuration of `head` on `inputs`: 2×64 SiLU, 40 epochs, batch 256, Adam 2e-3.
+    /// A configuration of `head` on `inputs`: 2×64 SiLU and the default [`Schedule`] (40
+    /// epochs, batch 256, Adam 2e-3 decayed to 2 %).
     pub fn new(head: Head, inputs: InputGroups) -> Self {
         HybridConfig {
             head,
             inputs,
             hidden: vec![64, 64],
-            epochs: DEFAULT_HYBRID_EPOCHS,
-            batch_size: 256,
-            learning_rate: 2e-3,
-            final_lr_fraction: 0.02,
-            seed: 0,
-            sampling: Sampling::default(),
+            schedule: Schedule::default(),
         }
     }
 
     fn validate(&self) -> Result<(), Error> {
-        if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return Err(Error::new(
-                "hybrid: hidden layers must be non-empty and non-zero",
-            ));
-        }
-        if self.epochs == 0 || self.batch_size == 0 {
-            return Err(Error::new(
-                "hybrid: epochs and batch size must be at least 1",
-            ));
-        }
-        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(Error::new("hybrid: the learning rate must be positive"));
-        }
+        let prefix = |e: Error| Error::new(format!("hybrid: {e}"));
+        validate_hidden(&self.hidden).map_err(prefix)?;
+        self.schedule.validate().map_err(prefix)?;
         if self.head == Head::Direct && self.inputs == InputGroups::default() {
             return Err(Error::new(
                 "hybrid: a direct head needs at least one input group",
@@ -203,7 +189,10 @@ pub struct HybridInputs {
     pub qd: Vec<f64>,
     /// Plate normal then chord direction (world), `[sample][side][plate][normal, chord][xyz]`.
     pub dirs: Vec<f64>,
-    /// The joints-only observer's force of each side (world, N), `[sample][side][xyz]`.
+    /// The physics part of each side's force (world, N), `[sample][side][xyz]`: x and z from
+    /// the centre-of-pressure fit at the fixed stations ([`CentreOfPressure::Fixed`]), y from
+    /// the fit at the estimate's centres (the joints-only observer's, by default
+    /// [`CentreOfPressure::Kinematic`]). See [`inputs_from_estimate`].
     pub cop: Vec<f64>,
 }
 
@@ -501,7 +490,8 @@ pub fn train_hybrid(
             )));
         }
         picks.extend(
-            cfg.sampling
+            cfg.schedule
+                .sampling
                 .indices(&log.inputs.t)
                 .into_iter()
                 .map(|i| (li, i)),
@@ -547,7 +537,8 @@ pub fn train_hybrid(
     let mut sizes = vec![n_in];
     sizes.extend_from_slice(&cfg.hidden);
     sizes.push(nout);
-    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let sch = &cfg.schedule;
+    let mut rng = ChaCha8Rng::seed_from_u64(sch.seed);
     let mut net = Mlp::new(&sizes, &mut rng);
     // The torque map starts small, so that the first steps do not amplify noise.
     let last = net.n_layers() - 1;
@@ -560,20 +551,20 @@ pub fn train_hybrid(
     for p in &mut net.params_mut()[wo..wo + last_len] {
         *p *= 0.1;
     }
-    let bs = cfg.batch_size.min(picks.len());
+    let bs = sch.batch_size.min(picks.len());
     let mut ws = Workspace::new(&net, bs * sides);
     let mut grad = vec![0.0; net.params().len()];
     let mut opt = Adam::new(grad.len());
     let mut order: Vec<usize> = (0..picks.len()).collect();
-    let total_steps = (picks.len().div_ceil(bs) * cfg.epochs) as f64;
+    let total_steps = picks.len().div_ceil(bs) * sch.epochs;
     let mut step = 0usize;
-    let mut history = Vec::with_capacity(cfg.epochs);
+    let mut history = Vec::with_capacity(sch.epochs);
     let (mut bx, mut fake) = (Vec::new(), Vec::new());
     if let Some(pb) = progress {
-        pb.start(cfg.epochs as u64);
+        pb.start(sch.epochs as u64);
     }
     let l = 2 * plates;
-    for _ in 0..cfg.epochs {
+    for _ in 0..sch.epochs {
         order.shuffle(&mut rng);
         let mut epoch_loss = 0.0;
         for batch in order.chunks(bs) {
@@ -636,26 +627,16 @@ pub fn train_hybrid(
             fake.clear();
             fake.extend(out.iter().zip(&g).map(|(o, gi)| o - gi * half_inv_scale));
             mlp::backward(&net, &bx, &fake, &mut ws, &mut grad);
-            let lr = crate::adam::cosine_lr(
-                cfg.learning_rate,
-                cfg.final_lr_fraction,
-                step as f64 / total_steps,
+            opt.step(
+                net.params_mut(),
+                &grad,
+                sch.learning_rate_at(step, total_steps),
             );
-            opt.step(net.params_mut(), &grad, lr);
             step += 1;
             epoch_loss += loss;
         }
-        let epoch_loss = epoch_loss / picks.len() as f64;
-        if !epoch_loss.is_finite() {
-            return Err(Error::new(format!(
-                "hybrid: training diverged (loss {epoch_loss})"
-            )));
-        }
-        history.push(epoch_loss);
-        if let Some(pb) = progress {
-            pb.message(&format!("loss {epoch_loss:.4e}"));
-            pb.advance(1);
-        }
+        finish_epoch(epoch_loss / picks.len() as f64, &mut history, progress)
+            .map_err(|e| Error::new(format!("hybrid: {e}")))?;
     }
     let mut train_conditions: Vec<usize> = logs.iter().map(|l| l.condition).collect();
     train_conditions.sort_unstable();
@@ -686,9 +667,26 @@ pub fn inputs_from_estimate(
     joints: &observer::estimate::Estimate,
     opts: &observer::estimate::Options,
 ) -> Result<HybridInputs, Error> {
-    use observer::estimate::Velocity;
-    use observer::log::{q_column, qd_column};
-    let mut cop = observer::estimate::CopFit::new(model)?;
+    inputs_from_estimate_with(model, log, joints, opts, CentreOfPressure::Fixed)
+}
+
+/// [`inputs_from_estimate`] with the x–z baseline of the physics part ([`HybridInputs::cop`])
+/// fitted at `xz_centre` instead of the fixed stations (the lateral part always uses the
+/// estimate's centres, `opts.centre`): for comparing baselines
+/// (`cargo run --release -p learn --example hybrid_baseline`).
+pub fn inputs_from_estimate_with(
+    model: &model::Model,
+    log: &observer::log::Log,
+    joints: &observer::estimate::Estimate,
+    opts: &observer::estimate::Options,
+    xz_centre: CentreOfPressure,
+) -> Result<HybridInputs, Error> {
+    use observer::log::q_column;
+    // The lateral force is the physics' alone (no symmetric training set can correct it), so it
+    // comes from the better-validated centres; the x–z baseline that the network corrects stays
+    // the fixed-station fit, a function of the configuration only.
+    let mut cop = CopFit::with_centre(model, opts.centre)?;
+    let mut cop_xz = CopFit::with_centre(model, xz_centre)?;
     let layout = cop.side_layout();
     let joints_per_side = layout.first().map_or(0, |s| s.0.len());
     let plates = layout.first().map_or(0, |s| s.1.len());
@@ -705,30 +703,15 @@ pub fn inputs_from_estimate(
     if joints.residual.len() != n * nv {
         return Err(Error::new("hybrid: the estimate does not match the log"));
     }
-    let h = observer::estimate::sample_interval(log)?;
     let q: Vec<&[f64]> = model
         .coordinates
         .iter()
         .map(|c| log.require(&q_column(c)))
         .collect::<Result<_, _>>()?;
-    let re: Vec<Vec<f64>>;
-    let qd: Vec<&[f64]> = match opts.velocity {
-        Velocity::Log => model
-            .coordinates
-            .iter()
-            .map(|c| log.require(&qd_column(c)))
-            .collect::<Result<_, _>>()?,
-        Velocity::ZeroPhase { half_window_s } => {
-            let m = ((half_window_s / h).round() as usize).max(1);
-            re = q
-                .iter()
-                .map(|a| observer::filters::zero_phase_velocity(a, 1.0 / h, m))
-                .collect();
-            re.iter().map(Vec::as_slice).collect()
-        }
-    };
+    let qd = observer::estimate::joint_velocities(model, log, opts.velocity)?;
     let base: Vec<&[f64]> = [
-        "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "px", "py", "pz",
+        "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22", "px", "py", "pz", "wx",
+        "wy", "wz", "vx", "vy", "vz",
     ]
     .iter()
     .map(|c| log.require(c))
@@ -750,20 +733,33 @@ pub fn inputs_from_estimate(
         dirs: Vec::with_capacity(n * sides * plates * 6),
         cop: Vec::with_capacity(n * sides * 3),
     };
+    let wind = log.require("wind_mps")?;
     let mut side_forces = Vec::with_capacity(sides);
-    let zeros = vec![0.0; nv];
+    let mut xz_forces = Vec::with_capacity(sides);
     let mut theta = vec![0.0; nj];
+    let mut v = vec![0.0; nv];
     for k in 0..n {
         let rot = nalgebra::Matrix3::from_fn(|i, j| base[3 * i + j][k]);
         let pos = nalgebra::Vector3::new(base[9][k], base[10][k], base[11][k]);
         for (c, th) in theta.iter_mut().enumerate() {
             *th = q[c][k];
         }
-        kin.update(&mut frames, &rot, &pos, &theta, &zeros);
+        for (i, vi) in v.iter_mut().enumerate() {
+            *vi = if i < 6 { base[12 + i][k] } else { qd[i - 6][k] };
+        }
+        kin.update(&mut frames, &rot, &pos, &theta, &v);
         let r = &joints.residual[k * nv + 6..(k + 1) * nv];
-        cop.fit_sides(&rot, &pos, &theta, &zeros, r, &mut side_forces);
-        for f in &side_forces {
-            out.cop.extend(f.iter());
+        let state = observer::estimate::FitState {
+            rotation: &rot,
+            position: &pos,
+            joints: &theta,
+            v: &v,
+            wind_mps: wind[k],
+        };
+        cop.fit_sides(&state, r, &mut side_forces);
+        cop_xz.fit_sides(&state, r, &mut xz_forces);
+        for (f, g) in side_forces.iter().zip(&xz_forces) {
+            out.cop.extend([g.x, f.y, g.z]);
         }
         for (coords, bodies) in &layout {
             for &c in coords {

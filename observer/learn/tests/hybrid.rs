@@ -84,9 +84,9 @@ fn prepared() -> &'static Vec<Prepared> {
 
 fn config(seed: u64) -> HybridConfig {
     let mut cfg = HybridConfig::new(Head::CopCorrection, InputGroups::HYBRID);
-    cfg.epochs = 15;
-    cfg.seed = seed;
-    cfg.sampling = Sampling {
+    cfg.schedule.epochs = 15;
+    cfg.schedule.seed = seed;
+    cfg.schedule.sampling = Sampling {
         downsample: 10,
         warmup_s: 0.1,
     };
@@ -145,28 +145,33 @@ fn training_is_deterministic_per_seed_and_split_by_condition() {
     let rows: usize = prepared()
         .iter()
         .filter(|p| train_ids.contains(&p.id))
-        .map(|p| config(7).sampling.indices(&p.inputs.t).len())
+        .map(|p| config(7).schedule.sampling.indices(&p.inputs.t).len())
         .sum();
     assert_eq!(a.info.samples, rows);
     // Held out: it generalizes to a condition it never saw.
     let p = prepared().iter().find(|p| p.id == test_ids[0]).unwrap();
     let truth = truth_target(&grid()[p.id].1).unwrap();
     let n = nrmse(&a.predict(&p.inputs).unwrap(), &truth);
+    // The fit the hybrid corrects in x and z: the joints-only fit at the fixed stations.
+    let fixed = Options {
+        centre: estimate::CentreOfPressure::Fixed,
+        ..Options::offline()
+    };
     let joints = estimate::estimate_log(
         &sim::aerobat_model().unwrap(),
         &grid()[p.id].1,
         Mode::Joints,
-        &Options::offline(),
+        &fixed,
     )
     .unwrap()
     .force;
     let j = nrmse(&joints, &truth);
-    eprintln!("held-out NRMSE hybrid {n:?}, joints-only {j:?}");
+    eprintln!("held-out NRMSE hybrid {n:?}, the fit it corrects {j:?}");
     // Five short training conditions are enough for the lift axis; the Fx correction needs
-    // the full grid (on this split it is worse than the joints-only fit: see the README).
+    // the full grid (on this split it is worse than the fit alone: see the README).
     assert!(
         n[2] < j[2],
-        "held-out NRMSE hybrid {n:?} vs joints-only {j:?}"
+        "held-out NRMSE hybrid {n:?} vs the fit it corrects {j:?}"
     );
 }
 
@@ -226,15 +231,15 @@ fn on_a_gust_and_a_damaged_wing_the_hybrid_beats_the_phase_regression() {
     let (train_ids, _) = split();
     // The phase regression on the same training conditions and target.
     let mut cfg = TrainConfig::new(Preset::PaperMethod, FeatureSet::Phase);
-    cfg.epochs = 30;
-    cfg.seed = 7;
-    cfg.sampling = config(7).sampling;
+    cfg.schedule.epochs = 30;
+    cfg.schedule.seed = 7;
+    cfg.schedule.sampling = config(7).schedule.sampling;
     let mut data = Dataset::new(FeatureSet::Phase, FeatureSet::Phase.default_inputs());
     for p in prepared().iter().filter(|p| train_ids.contains(&p.id)) {
         let log = &grid()[p.id].1;
         let feats =
             features_from_log(log, FeatureSet::Phase, &sim::aerobat_model().unwrap()).unwrap();
-        data.add(p.id, &feats, &p.target, &p.inputs.t, &cfg.sampling)
+        data.add(p.id, &feats, &p.target, &p.inputs.t, &cfg.schedule.sampling)
             .unwrap();
     }
     let phase = learn::train(&data, &cfg, None).unwrap();
