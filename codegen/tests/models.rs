@@ -59,36 +59,9 @@ fn shipped_models_generate_and_check() {
     }
 }
 
-/// A floating chain of `n` bodies as model-file JSON.
-fn chain_json(n: usize) -> String {
-    let axes = ["[0, 1, 0]", "[1, 0, 0]", "[0, 0, 1]"];
-    let mut bodies = vec![
-        r#"{"name": "base", "mass": 0.5, "com": [0, 0, 0], "inertia": [0.002, 0.003, 0.004]}"#
-            .to_string(),
-    ];
-    let mut coords = Vec::new();
-    for k in 1..n {
-        let parent = if k == 1 {
-            "base".to_string()
-        } else {
-            format!("link{}", k - 1)
-        };
-        coords.push(format!("\"j{k}\""));
-        bodies.push(format!(
-            r#"{{"name": "link{k}", "parent": "{parent}", "origin": [0.1, 0, 0], "joints": [{{"name": "j{k}", "axis": {}}}], "mass": 0.1, "com": [0.05, 0, 0], "inertia": [0.0002, 0.0006, 0.0006]}}"#,
-            axes[(k - 1) % 3]
-        ));
-    }
-    format!(
-        r#"{{"name": "chain", "gravity": 9.81, "base": "floating", "coordinates": [{}], "bodies": [{}]}}"#,
-        coords.join(", "),
-        bodies.join(", ")
-    )
-}
-
 #[test]
 fn oversized_model_is_refused_at_once_naming_the_limit() {
-    let m = codegen::model::parse(&chain_json(200), "<chain200>").expect("valid model");
+    let m = codegen::model::chain::floating_chain(200).expect("valid model");
     let t = std::time::Instant::now();
     let e = codegen::generate(&m).expect_err("200 bodies exceed the limit");
     assert!(t.elapsed().as_secs_f64() < 1.0, "refused at once");
@@ -102,7 +75,7 @@ fn oversized_model_is_refused_at_once_naming_the_limit() {
 #[test]
 fn large_model_shares_the_coriolis_code_and_is_cross_checked() {
     let n = codegen::SHARED_CORIOLIS_MIN_BODIES;
-    let m = codegen::model::parse(&chain_json(n), "<chain>").expect("valid model");
+    let m = codegen::model::chain::floating_chain(n).expect("valid model");
     let g = codegen::generate(&m).expect("generates");
     assert!(g.source.contains("mass_coriolis_gravity(q, v).1"));
     syn::parse_file(&g.source).expect("emitted source parses");

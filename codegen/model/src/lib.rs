@@ -15,6 +15,7 @@
 // `!(x > tol)` is deliberate: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod chain;
 mod error;
 mod file;
 pub mod gait;

@@ -66,35 +66,6 @@ struct Row {
     ns_ref_mcg: f64,
 }
 
-/// A floating chain of `n` bodies: base plus n − 1 links of one revolute joint each.
-fn chain(n: usize) -> Result<Model, String> {
-    let axes = [[0, 1, 0], [1, 0, 0], [0, 0, 1]];
-    let mut bodies = vec![serde_json::json!({
-        "name": "base", "mass": 0.5, "com": [0, 0, 0], "inertia": [0.002, 0.003, 0.004]
-    })];
-    let mut coords = Vec::new();
-    for k in 1..n {
-        let parent = if k == 1 {
-            "base".to_string()
-        } else {
-            format!("link{}", k - 1)
-        };
-        coords.push(format!("j{k}"));
-        bodies.push(serde_json::json!({
-            "name": format!("link{k}"), "parent": parent,
-            "origin": [if k == 1 { 0.05 } else { 0.1 }, 0, 0],
-            "joints": [{"name": format!("j{k}"), "axis": axes[(k - 1) % 3]}],
-            "mass": 0.2 - 0.002 * k as f64, "com": [0.05, 0.002 * (k % 5) as f64, 0],
-            "inertia": [0.0002, 0.0006, 0.0006]
-        }));
-    }
-    let m = serde_json::json!({
-        "name": format!("chain{n}"), "gravity": 9.81, "base": "floating",
-        "coordinates": coords, "bodies": bodies
-    });
-    model::parse(&m.to_string(), &format!("<chain{n}>")).map_err(|e| e.to_string())
-}
-
 const PROBE_MAIN: &str = r#"//! Times the chain's compiled M, C, G (median of batches, varying inputs).
 use scaling_probe::chain as c;
 use std::hint::black_box;
@@ -250,7 +221,7 @@ fn run() -> Result<(), String> {
             return Err(format!("--sizes: a chain needs at least 2 bodies, got {n}"));
         }
         pb.set_message(format!("N = {n}: generating"));
-        let model = chain(n)?;
+        let model = model::chain::floating_chain(n).map_err(|e| e.to_string())?;
         let t = Instant::now();
         let g = codegen::generate(&model).map_err(|e| e.to_string())?;
         let generation_s = t.elapsed().as_secs_f64();
