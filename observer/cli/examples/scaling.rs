@@ -19,7 +19,6 @@
 use aerobat_cli::bench::{Options, reference_timings};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use model::Model;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::Command;
