@@ -134,6 +134,48 @@ fn function_body(
             .cloned()
             .ok_or_else(|| format!("internal: node {id} used before definition"))
     };
+    // Each output entry is stored into its output array as soon as its value exists, so that
+    // no output stays live in a register (or a spill slot) until the end of the function.
+    let slots = output_slots(spec.outputs, t.nv, &p.roots);
+    let anchor = |id: Id| -> Option<Id> {
+        let x = match arena.node(id) {
+            Node::Neg(y) if p.folded_neg[id as usize] => y,
+            _ => id,
+        };
+        matches!(arena.node(x), Node::Add(..) | Node::Mul(..) | Node::Neg(_)).then_some(x)
+    };
+    let mut stores_after: HashMap<Id, Vec<(usize, Id)>> = HashMap::new();
+    let mut early: Vec<(usize, Id)> = Vec::new();
+    for (k, &r) in p.roots.iter().enumerate() {
+        if arena.as_const(r) == Some(0.0) {
+            continue; // the output arrays start at zero
+        }
+        match anchor(r) {
+            Some(x) => stores_after.entry(x).or_default().push((k, r)),
+            None => early.push((k, r)),
+        }
+    }
+    let root_expr = |names: &HashMap<Id, TokenStream>, id: Id| -> Result<TokenStream, String> {
+        if let Node::Neg(y) = arena.node(id)
+            && p.folded_neg[id as usize]
+        {
+            let y = name_of(names, y)?;
+            return Ok(quote!(-#y));
+        }
+        name_of(names, id)
+    };
+    for (k, out) in spec.outputs.iter().enumerate() {
+        let o = format_ident!("out{}", k);
+        stmts.push(if *out {
+            quote! { let mut #o = [[0.0f64; NV]; NV]; }
+        } else {
+            quote! { let mut #o = [0.0f64; NV]; }
+        });
+    }
+    for &(k, r) in &early {
+        let e = root_expr(&names, r)?;
+        stmts.push(slots[k].store(&e));
+    }
     for (n, &id) in p.lets.iter().enumerate() {
         let tmp = format_ident!("t{}", n);
         let rhs = match arena.node(id) {
@@ -165,18 +207,29 @@ fn function_body(
         };
         stmts.push(quote! { let #tmp = #rhs; });
         names.insert(id, quote!(#tmp));
-    }
-    // A root that is a folded negation is emitted inline as `-x`.
-    let root = |id: Id| -> Result<TokenStream, String> {
-        if let Node::Neg(y) = arena.node(id)
-            && p.folded_neg[id as usize]
-        {
-            let y = name_of(&names, y)?;
-            return Ok(quote!(-#y));
+        for &(k, r) in stores_after.get(&id).map(Vec::as_slice).unwrap_or(&[]) {
+            let e = root_expr(&names, r)?;
+            stmts.push(slots[k].store(&e));
         }
-        name_of(&names, id)
+    }
+    let parts: Vec<TokenStream> = spec
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(k, &m)| {
+            let o = format_ident!("out{}", k);
+            if m {
+                quote!(SMatrix::from_array_storage(ArrayStorage(#o)))
+            } else {
+                quote!(SVector::from_array_storage(ArrayStorage([#o])))
+            }
+        })
+        .collect();
+    let ret = if parts.len() == 1 {
+        parts[0].clone()
+    } else {
+        quote!((#(#parts),*))
     };
-    let ret = return_value(spec.outputs, t.nv, &p.roots, root)?;
     Ok((quote! { #(#stmts)* #ret }, Vec::new()))
 }
 
@@ -723,6 +776,56 @@ pub fn emit_module(
     }
     header.push('\n');
     Ok(header + &body)
+}
+
+/// Where one root is stored: output number, and (column, row) of a matrix or the index of a
+/// vector.
+struct Slot {
+    output: usize,
+    col: usize,
+    row: Option<usize>,
+}
+
+impl Slot {
+    fn store(&self, e: &TokenStream) -> TokenStream {
+        let o = format_ident!("out{}", self.output);
+        let c = Literal::usize_unsuffixed(self.col);
+        match self.row {
+            Some(r) => {
+                let r = Literal::usize_unsuffixed(r);
+                quote! { #o[#c][#r] = #e; }
+            }
+            None => quote! { #o[#c] = #e; },
+        }
+    }
+}
+
+/// The slot of every root, in root order (matrices row-major in the roots, stored column-major
+/// as nalgebra stores them).
+fn output_slots(outputs: &[bool], nv: usize, roots: &[Id]) -> Vec<Slot> {
+    let mut slots = Vec::with_capacity(roots.len());
+    for (k, &is_matrix) in outputs.iter().enumerate() {
+        if is_matrix {
+            for r in 0..nv {
+                for c in 0..nv {
+                    slots.push(Slot {
+                        output: k,
+                        col: c,
+                        row: Some(r),
+                    });
+                }
+            }
+        } else {
+            for i in 0..nv {
+                slots.push(Slot {
+                    output: k,
+                    col: i,
+                    row: None,
+                });
+            }
+        }
+    }
+    slots
 }
 
 /// The function's return expression: its outputs (matrices column-major, as nalgebra stores

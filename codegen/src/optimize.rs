@@ -154,7 +154,60 @@ pub fn schedule(arena: &Arena, roots: &[Id]) -> Program {
         .filter(|&k| trig[k as usize])
         .collect();
     p.counts.trig = p.trig_vars.len();
+    p.lets = demand_order(arena, &p);
     p
+}
+
+/// The lets in demand order: for each root in turn, the not yet emitted nodes it needs, each
+/// operand before its user (a depth-first post-order). A value is then computed just before
+/// its first use instead of where the tracer happened to create it, which shortens live ranges
+/// (fewer registers spilled) without changing any operation.
+fn demand_order(arena: &Arena, p: &Program) -> Vec<Id> {
+    let n = arena.len();
+    let mut is_let = vec![false; n];
+    for &id in &p.lets {
+        is_let[id as usize] = true;
+    }
+    let through = |x: Id| match arena.node(x) {
+        Node::Neg(y) if p.folded_neg[x as usize] => y,
+        _ => x,
+    };
+    let mut done = vec![false; n];
+    let mut out = Vec::with_capacity(p.lets.len());
+    let mut order: Vec<Id> = p.roots.clone();
+    if std::env::var_os("CG_SORT_ROOTS").is_some() {
+        order.sort_unstable();
+    }
+    for &r in &order {
+        let r = through(r);
+        if !is_let[r as usize] || done[r as usize] {
+            continue;
+        }
+        let mut stack = vec![(r, false)];
+        while let Some((x, expanded)) = stack.pop() {
+            if done[x as usize] {
+                continue;
+            }
+            if expanded {
+                done[x as usize] = true;
+                out.push(x);
+                continue;
+            }
+            stack.push((x, true));
+            let ops: [Option<Id>; 2] = match arena.node(x) {
+                Node::Add(a, b) | Node::Mul(a, b) => [Some(through(a)), Some(through(b))],
+                Node::Neg(a) => [Some(a), None],
+                _ => [None, None],
+            };
+            for o in ops.into_iter().flatten().rev() {
+                if is_let[o as usize] && !done[o as usize] {
+                    stack.push((o, false));
+                }
+            }
+        }
+    }
+    debug_assert_eq!(out.len(), p.lets.len());
+    out
 }
 
 /// One product term of a flattened sum: sign and factors (node ids, ascending).

@@ -25,7 +25,8 @@ use crate::{coriolis, crba, momentum, rnea};
 /// Welded bodies are merged first ([`crate::tree::merge_welded`]): they cost no recursion step.
 pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let merged = crate::tree::merge_welded(model_as_written);
-    let model = &merged.model;
+    let aligned = crate::tree::align_axes(&merged.model);
+    let model = &aligned;
     let mut sym = Symbols::new(model);
     // Without u for M, C, G and C v + G (see `kinematics::kinematics`); the momentum and Cᵀv
     // need it and run in the bodies' own frames from v' itself.

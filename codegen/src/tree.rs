@@ -178,6 +178,104 @@ pub fn merge_welded(model: &Model) -> Merged {
     }
 }
 
+/// The same dynamics with every body's first joint about (or along) a principal axis of its
+/// frame, by re-orienting body frames.
+///
+/// A body frame is `F = P · Trans(o) · R₀ · J₁(q₁) · J₂(q₂) …`. For a unit axis a₁ that is not
+/// a coordinate axis, take the constant rotation Q with `Q e = a₁` for the signed coordinate
+/// axis e nearest to a₁ (the smallest such rotation, about `e × a₁`). Then `Rot(a₁, q) =
+/// Q Rot(e, q) Qᵀ` and `Trans(q a₁) = Q Trans(q e) Qᵀ`, and for every later joint
+/// `Qᵀ Rot(a, q) = Rot(Qᵀ a, q) Qᵀ`, so `F · Q = P · Trans(o) · (R₀ Q) · J₁'(q₁) · J₂'(q₂) …`
+/// with `a₁' = e` and `a_i' = Qᵀ a_i`. The new frame `F' = F Q` carries the body's constants
+/// as `c' = Qᵀ c`, `I' = Qᵀ I Q`, and each child's placement as `o' = Qᵀ o`, `R₀' = Qᵀ R₀`.
+/// Coordinates and bodies are unchanged and every body moves exactly as before, so M, G, the
+/// momentum and the vectors are the same functions of (q, v); observer/doc/DESIGN.md §4's C is
+/// too, since it is invariant under a constant rotation of a body frame
+/// (`Wᵀ Q (Qᵀ I Q Qᵀ Ẇ − S(Qᵀ I ω) Qᵀ W) = Wᵀ (I Ẇ − S(I ω) W)` by `Q S(x) Qᵀ = S(Q x)`).
+///
+/// Why: an elementary rotation about a coordinate axis is sparse (4 products to apply), about
+/// a general axis dense (9, plus forming it from sin and cos), while the fixed rotation R₀ Q
+/// is numeric and folds into the constants it meets. On the quadruped of models/ (every axis
+/// unaligned, every origin rotated) this takes the fused M + C + G from 7,438 to the figure
+/// in the README. A model whose first joints all lie on coordinate axes comes back unchanged.
+pub fn align_axes(model: &Model) -> Model {
+    let mut out = model.clone();
+    for b in 0..out.bodies.len() {
+        if out.bodies[b].parent.is_none() {
+            continue;
+        }
+        let Some(first) = out.bodies[b].joints.first() else {
+            continue;
+        };
+        let a = first.axis;
+        if a.iter().filter(|x| **x == 0.0).count() == 2 {
+            continue;
+        }
+        let k = (0..3)
+            .max_by(|&i, &j| a[i].abs().total_cmp(&a[j].abs()))
+            .unwrap_or(0);
+        let mut e = [0.0; 3];
+        e[k] = a[k].signum();
+        let q = rotation_between(e, a);
+        let qt = transpose(&q);
+        let body = &mut out.bodies[b];
+        body.rotation = if body.rotation == IDENTITY {
+            q
+        } else {
+            mat_mul(&body.rotation, &q)
+        };
+        for (i, jt) in body.joints.iter_mut().enumerate() {
+            jt.axis = if i == 0 { e } else { mat_vec(&qt, jt.axis) };
+        }
+        body.com = mat_vec(&qt, body.com);
+        let mut inertia = mat_mul(&mat_mul(&qt, &body.inertia), &q);
+        for r in 0..3 {
+            for c in 0..r {
+                let x = 0.5 * (inertia[r][c] + inertia[c][r]);
+                inertia[r][c] = x;
+                inertia[c][r] = x;
+            }
+        }
+        body.inertia = inertia;
+        for child in out.bodies.iter_mut().skip(b + 1) {
+            if child.parent == Some(b) {
+                child.origin = mat_vec(&qt, child.origin);
+                child.rotation = mat_mul(&qt, &child.rotation);
+            }
+        }
+    }
+    out
+}
+
+fn transpose(m: &Mat) -> Mat {
+    [
+        [m[0][0], m[1][0], m[2][0]],
+        [m[0][1], m[1][1], m[2][1]],
+        [m[0][2], m[1][2], m[2][2]],
+    ]
+}
+
+/// The smallest rotation taking unit vector `e` to unit vector `a` (Rodrigues about e × a;
+/// e is never −a here, since e is the coordinate axis nearest to a).
+fn rotation_between(e: [f64; 3], a: [f64; 3]) -> Mat {
+    let w = [
+        e[1] * a[2] - e[2] * a[1],
+        e[2] * a[0] - e[0] * a[2],
+        e[0] * a[1] - e[1] * a[0],
+    ];
+    let c = e[0] * a[0] + e[1] * a[1] + e[2] * a[2];
+    // R = c 1 + S(w) + w wᵀ / (1 + c).
+    let k = 1.0 / (1.0 + c);
+    let sk = [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]];
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = if i == j { c } else { 0.0 } + sk[i][j] + k * w[i] * w[j];
+        }
+    }
+    r
+}
+
 /// A model with its welded bodies merged ([`merge_welded`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Merged {
