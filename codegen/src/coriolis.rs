@@ -68,30 +68,28 @@ pub fn body_terms(
             let c = bf.com[f];
             let p = crate::momentum::linear_momentum(a, k, bf, f);
             let ic = &bi[f].ic;
-            let hc = sp::mv(a, ic, w);
             let cp = sp::dot3(a, c, p);
+            // −I_c S(ω) − S(I_c ω) = S(ω) I_c − tr(I_c) S(ω) for a symmetric I_c (from
+            // `I S(ω) + S(ω) I = S(tr(I) ω − I ω)`), and tr(I_c) = tr(R I Rᵀ) is the model's
+            // number: h_c = I_c ω is never formed. The spread term κ S(ω) joins the trace.
+            let tr = model.bodies[f].inertia[0][0]
+                + model.bodies[f].inertia[1][1]
+                + model.bodies[f].inertia[2][2];
+            let k = spread[f] - tr;
             let mut q = [[ZERO; 3]; 3];
-            for r in 0..3 {
-                for col in 0..3 {
-                    // −(I_c S(ω))_{r,col}: S(ω) column col is e_col-th column of the skew matrix.
-                    let (x, y) = ((col + 1) % 3, (col + 2) % 3);
-                    // S(ω) e_col = ω × e_col = w_y' e_x' − ... : column col has +ω[y] at row x
-                    // and −ω[x] at row y.
-                    let t1 = a.mul(ic[r][x], w[y]);
-                    let t2 = a.mul(ic[r][y], w[x]);
-                    let ics = a.sub(t1, t2);
-                    let mut e = a.neg(ics);
-                    // −S(h_c)_{r,col}.
-                    let shc = skew_entry(a, hc, r, col);
-                    e = a.sub(e, shc);
+            for col in 0..3 {
+                // Column col of S(ω) I_c is ω × (column col of I_c).
+                let wic = sp::cross(a, w, [ic[0][col], ic[1][col], ic[2][col]]);
+                for r in 0..3 {
+                    let mut e = wic[r];
                     // −p cᵀ + (c·p) 1.
                     let pc = a.mul(p[r], c[col]);
                     e = a.sub(e, pc);
                     if r == col {
                         e = a.add(e, cp);
-                    } else if spread[f] != 0.0 {
+                    } else if k != 0.0 {
                         let sw = skew_entry(a, w, r, col);
-                        let ks = a.scale(spread[f], sw);
+                        let ks = a.scale(k, sw);
                         e = a.add(e, ks);
                     }
                     q[r][col] = e;
