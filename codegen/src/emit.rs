@@ -135,7 +135,8 @@ fn function_body(
             .ok_or_else(|| format!("internal: node {id} used before definition"))
     };
     // Each output entry is stored into its output array as soon as its value exists, so that
-    // no output stays live in a register (or a spill slot) until the end of the function.
+    // no output stays live in a register (or a spill slot) until the end of the function. Zero
+    // entries are stored too: with every byte written, LLVM drops most of the arrays' zeroing.
     let slots = output_slots(spec.outputs, t.nv, &p.roots);
     let anchor = |id: Id| -> Option<Id> {
         let x = match arena.node(id) {
@@ -147,9 +148,6 @@ fn function_body(
     let mut stores_after: HashMap<Id, Vec<(usize, Id)>> = HashMap::new();
     let mut early: Vec<(usize, Id)> = Vec::new();
     for (k, &r) in p.roots.iter().enumerate() {
-        if arena.as_const(r) == Some(0.0) {
-            continue; // the output arrays start at zero
-        }
         match anchor(r) {
             Some(x) => stores_after.entry(x).or_default().push((k, r)),
             None => early.push((k, r)),

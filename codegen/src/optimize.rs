@@ -174,10 +174,10 @@ fn demand_order(arena: &Arena, p: &Program) -> Vec<Id> {
     };
     let mut done = vec![false; n];
     let mut out = Vec::with_capacity(p.lets.len());
+    // Roots in the order the tracer created them (column by column, as the recursions run),
+    // not in output order: values shared by neighbouring outputs are then used close together.
     let mut order: Vec<Id> = p.roots.clone();
-    if std::env::var_os("CG_SORT_ROOTS").is_some() {
-        order.sort_unstable();
-    }
+    order.sort_unstable();
     for &r in &order {
         let r = through(r);
         if !is_let[r as usize] || done[r as usize] {
