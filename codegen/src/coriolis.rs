@@ -71,26 +71,24 @@ pub fn body_terms(
             let cp = sp::dot3(a, c, p);
             // −I_c S(ω) − S(I_c ω) = S(ω) I_c − tr(I_c) S(ω) for a symmetric I_c (from
             // `I S(ω) + S(ω) I = S(tr(I) ω − I ω)`), and tr(I_c) = tr(R I Rᵀ) is the model's
-            // number: h_c = I_c ω is never formed. The spread term κ S(ω) joins the trace.
+            // number: h_c = I_c ω is never formed. With the spread term κ S(ω) this is
+            // S(ω) J for J = I_c + (κ − tr I) 1: three additions on I_c's diagonal.
             let tr = model.bodies[f].inertia[0][0]
                 + model.bodies[f].inertia[1][1]
                 + model.bodies[f].inertia[2][2];
-            let k = spread[f] - tr;
+            let shift = a.constant(spread[f] - tr);
             let mut q = [[ZERO; 3]; 3];
             for col in 0..3 {
-                // Column col of S(ω) I_c is ω × (column col of I_c).
-                let wic = sp::cross(a, w, [ic[0][col], ic[1][col], ic[2][col]]);
+                // Column col of S(ω) J is ω × (column col of J).
+                let mut jcol = [ic[0][col], ic[1][col], ic[2][col]];
+                jcol[col] = a.add(jcol[col], shift);
+                let wj = sp::cross(a, w, jcol);
                 for r in 0..3 {
-                    let mut e = wic[r];
                     // −p cᵀ + (c·p) 1.
                     let pc = a.mul(p[r], c[col]);
-                    e = a.sub(e, pc);
+                    let mut e = a.sub(wj[r], pc);
                     if r == col {
                         e = a.add(e, cp);
-                    } else if k != 0.0 {
-                        let sw = skew_entry(a, w, r, col);
-                        let ks = a.scale(k, sw);
-                        e = a.add(e, ks);
                     }
                     q[r][col] = e;
                 }
@@ -98,19 +96,6 @@ pub fn body_terms(
             (q, p)
         })
         .collect()
-}
-
-/// S(x)_{r,c}.
-fn skew_entry(a: &mut Arena, x: V3, r: usize, c: usize) -> Id {
-    match (r, c) {
-        (0, 1) => a.neg(x[2]),
-        (0, 2) => x[1],
-        (1, 0) => x[2],
-        (1, 2) => a.neg(x[0]),
-        (2, 0) => a.neg(x[1]),
-        (2, 1) => x[0],
-        _ => ZERO,
-    }
 }
 
 /// C'_§4 in the primed velocities (before the frame correction of [`crate::recursive`]).
