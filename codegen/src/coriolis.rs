@@ -30,6 +30,20 @@
 //! (`c × (ω_j × p) = ((c·p) 1 − p cᵀ) ω_j`). B acts on the angular part of a column only, and
 //! `B + Bᵀ = İ` holds because the two C's differ by a skew form: `ω_iᵀ X ω_j` with X skew.
 //!
+//! Q is formed without h_c. For a symmetric I and any ω, `I S(ω) + S(ω) I = S(tr(I) ω − I ω)`
+//! (check it on e_k: both sides are linear in ω and symmetric under transposition), so
+//! `S(I ω) = tr(I) S(ω) − I S(ω) − S(ω) I` and `−I S(ω) − S(I ω) = S(ω) I − tr(I) S(ω)`. The
+//! trace is invariant under rotation, `tr(R I Rᵀ) = tr I`, a number of the model, hence
+//!
+//! ```text
+//! Q = S(ω) J − p cᵀ + (c · p) 1,    J = I_c − tr(I) 1
+//! ```
+//!
+//! (a welded merge's `κ S(ω)`, see [`crate::tree::Merged::spread`], joins as
+//! `J = I_c + (κ − tr I) 1`): three additions on I_c's diagonal and one cross product per
+//! column of J, where the first form needed I_c ω and two matrix products (Aerobat's fused
+//! M + C + G: 2,557 → 2,497 operations).
+//!
 //! # Recursion
 //!
 //! The subtree sums `Ic_b = Σ I`, `Qc_b = Σ Q` and `Pc_b = Σ p` are accumulated from the

@@ -23,6 +23,8 @@ use crate::{coriolis, crba, momentum, rnea};
 /// also returns the [`Alternative`] forms of the vectors that contain G.
 ///
 /// Welded bodies are merged first ([`crate::tree::merge_welded`]): they cost no recursion step.
+/// Then each body's first joint is turned onto a coordinate axis by re-orienting body frames
+/// ([`crate::tree::align_axes`]), so that every elementary rotation is sparse.
 pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let merged = crate::tree::merge_welded(model_as_written);
     let aligned = crate::tree::align_axes(&merged.model);

@@ -2,7 +2,8 @@
 //!
 //! A validated [`Model`] lists bodies parents-first. This stage first merges every welded
 //! body (no joints: none in the file, or a `fixed` joint) into the body it is welded to
-//! ([`merge_welded`]), so that it costs no recursion step, then adds what the tracer needs
+//! ([`merge_welded`]), so that it costs no recursion step, turns each body's first joint onto
+//! a coordinate axis of a re-oriented body frame ([`align_axes`]), then adds what the tracer needs
 //! about the topology: each body's children, its ancestor chain, and its *support*, the joint
 //! coordinates that move it. Columns outside a body's support are structurally zero, so the
 //! tracer never builds them.
@@ -195,9 +196,14 @@ pub fn merge_welded(model: &Model) -> Merged {
 ///
 /// Why: an elementary rotation about a coordinate axis is sparse (4 products to apply), about
 /// a general axis dense (9, plus forming it from sin and cos), while the fixed rotation R₀ Q
-/// is numeric and folds into the constants it meets. On the quadruped of models/ (every axis
-/// unaligned, every origin rotated) this takes the fused M + C + G from 7,438 to the figure
-/// in the README. A model whose first joints all lie on coordinate axes comes back unchanged.
+/// is numeric and folds into the constants it meets. On `urdf_quadruped` in models/ (every
+/// axis unaligned, every origin rotated) this takes the fused M + C + G from 7,438 to 6,966
+/// operations, G from 894 to 479 and the fused momentum + observer_vector from 3,330 to 2,470.
+/// A model whose first joints all lie on coordinate axes comes back unchanged (Aerobat's code
+/// is the same).
+///
+/// The trace runs on the aligned model and the §4 cross-check on the model as written, so the
+/// build-time agreement check covers this transformation too.
 pub fn align_axes(model: &Model) -> Model {
     let mut out = model.clone();
     for b in 0..out.bodies.len() {
