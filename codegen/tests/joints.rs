@@ -306,3 +306,38 @@ fn test_models_generate() {
         assert!(g.report.cross_check.max_relative <= check::CROSS_CHECK_TOLERANCE);
     }
 }
+
+/// `tree::align_axes` turns every body's first joint onto a coordinate axis (the folded test
+/// models have none there: their rotations went into the axes, prismatic and multi-joint
+/// bodies included) and keeps the dynamics: the recursive trace of the model as written, which
+/// runs on the aligned model, equals the §4 trace of the model as written.
+#[test]
+fn aligned_axes_keep_the_dynamics() {
+    for name in ["mixed", "cart", "welded_rpy"] {
+        let folded = fold_rotations(&load(name));
+        let merged = codegen::tree::merge_welded(&folded).model;
+        let aligned = codegen::tree::align_axes(&merged);
+        assert_eq!(aligned.coordinates, merged.coordinates);
+        assert_eq!(aligned.bodies.len(), merged.bodies.len());
+        let unaligned = |m: &Model| {
+            m.bodies
+                .iter()
+                .skip(1)
+                .filter(|b| {
+                    b.joints
+                        .first()
+                        .is_some_and(|j| j.axis.iter().filter(|x| **x != 0.0).count() > 1)
+                })
+                .count()
+        };
+        assert!(unaligned(&merged) > 0, "{name}: the test needs unaligned axes");
+        assert_eq!(unaligned(&aligned), 0, "{name}: first axes not aligned");
+        let [r, s] = traces(&folded);
+        let mut rng = check::Rng::new(23);
+        for _ in 0..10 {
+            let (x, _, _) = eval_random(&r, folded.nj(), &mut rng.clone());
+            let (y, _, _) = eval_random(&s, folded.nj(), &mut rng);
+            assert_same(&x, &y, &format!("{name}: aligned recursive vs §4"), true);
+        }
+    }
+}
