@@ -330,7 +330,10 @@ fn aligned_axes_keep_the_dynamics() {
                 })
                 .count()
         };
-        assert!(unaligned(&merged) > 0, "{name}: the test needs unaligned axes");
+        assert!(
+            unaligned(&merged) > 0,
+            "{name}: the test needs unaligned axes"
+        );
         assert_eq!(unaligned(&aligned), 0, "{name}: first axes not aligned");
         let [r, s] = traces(&folded);
         let mut rng = check::Rng::new(23);
