@@ -210,24 +210,7 @@ fn function_body(
             stmts.push(slots[k].store(&e));
         }
     }
-    let parts: Vec<TokenStream> = spec
-        .outputs
-        .iter()
-        .enumerate()
-        .map(|(k, &m)| {
-            let o = format_ident!("out{}", k);
-            if m {
-                quote!(SMatrix::from_array_storage(ArrayStorage(#o)))
-            } else {
-                quote!(SVector::from_array_storage(ArrayStorage([#o])))
-            }
-        })
-        .collect();
-    let ret = if parts.len() == 1 {
-        parts[0].clone()
-    } else {
-        quote!((#(#parts),*))
-    };
+    let ret = output_arrays(spec.outputs);
     Ok((quote! { #(#stmts)* #ret }, Vec::new()))
 }
 
@@ -348,13 +331,39 @@ fn chunked_body(
         Node::Neg(y) if p.folded_neg[id as usize] => y,
         _ => id,
     };
-    for &r in &p.roots {
+    // Outputs are stored by the chunk that computes them (into the output arrays, passed down),
+    // or by the main function when they are inputs, constants or trigonometry.
+    let slots = output_slots(spec.outputs, t.nv, &p.roots);
+    let mut stores_after: HashMap<Id, Vec<(usize, Id)>> = HashMap::new();
+    let mut early: Vec<(usize, Id)> = Vec::new();
+    for (k, &r) in p.roots.iter().enumerate() {
         let o = root_operand(r);
         if def.contains_key(&o) {
-            need(o, &mut reg);
+            stores_after.entry(o).or_default().push((k, r));
+        } else {
+            early.push((k, r));
         }
     }
-    let nreg = Literal::usize_unsuffixed(order.len());
+    let out_params: Vec<TokenStream> = spec
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(k, &m)| {
+            let o = format_ident!("out{}", k);
+            if m {
+                quote!(#o: &mut [[f64; NV]; NV])
+            } else {
+                quote!(#o: &mut [f64; NV])
+            }
+        })
+        .collect();
+    let out_args: Vec<TokenStream> = (0..spec.outputs.len())
+        .map(|k| {
+            let o = format_ident!("out{}", k);
+            quote!(&mut #o)
+        })
+        .collect();
+    let nreg = Literal::usize_unsuffixed(order.len().max(1));
     let reg_lit = |id: Id| Literal::usize_unsuffixed(reg[&id]);
     let base_name = |id: Id| -> Option<TokenStream> {
         if arena.as_const(id) == Some(0.0) {
@@ -445,6 +454,14 @@ fn chunked_body(
                 let i = reg_lit(id);
                 stmts.push(quote! { r[#i] = #name; });
             }
+            for &(slot, root) in stores_after.get(&id).map(Vec::as_slice).unwrap_or(&[]) {
+                let e = if root != id {
+                    quote!(-#name)
+                } else {
+                    name.clone()
+                };
+                stmts.push(slots[slot].store(&e));
+            }
         }
         let m = format_ident!("{}_chunk{}", spec.name, k);
         items.push(quote! {
@@ -452,13 +469,13 @@ fn chunked_body(
                 use super::*;
                 // Not forced inline: a debug build keeps the chunks apart (short functions for
                 // rustc), while an optimized build may merge them back.
-                pub(super) fn run(q: &Config, #sig_v r: &mut [f64; #nreg]) {
+                pub(super) fn run(q: &Config, #sig_v r: &mut [f64; #nreg], #(#out_params),*) {
                     #unused
                     #(#stmts)*
                 }
             }
         });
-        calls.push(quote! { #m::run(q, #call_v &mut r); });
+        calls.push(quote! { #m::run(q, #call_v &mut r, #(#out_args),*); });
     }
     // Main function: inputs, trigonometry into registers, the chunks, then the outputs.
     let mut stmts = Vec::new();
@@ -481,18 +498,22 @@ fn chunked_body(
             stmts.push(quote! { r[#i] = #name; });
         }
     }
-    stmts.extend(calls);
-    let out = |id: Id| -> Result<TokenStream, String> {
-        let o = root_operand(id);
-        let x = if def.contains_key(&o) {
-            let i = reg_lit(o);
-            quote!(r[#i])
+    for (k, out) in spec.outputs.iter().enumerate() {
+        let o = format_ident!("out{}", k);
+        stmts.push(if *out {
+            quote! { let mut #o = [[0.0f64; NV]; NV]; }
         } else {
-            base_name(o).ok_or_else(|| format!("internal: root {o} has no name"))?
-        };
-        Ok(if o != id { quote!(-#x) } else { x })
-    };
-    let ret = return_value(spec.outputs, t.nv, &p.roots, out)?;
+            quote! { let mut #o = [0.0f64; NV]; }
+        });
+    }
+    for &(slot, root) in &early {
+        let o = root_operand(root);
+        let x = base_name(o).ok_or_else(|| format!("internal: root {o} has no name"))?;
+        let e = if o != root { quote!(-#x) } else { x };
+        stmts.push(slots[slot].store(&e));
+    }
+    stmts.extend(calls);
+    let ret = output_arrays(spec.outputs);
     Ok((quote! { #(#stmts)* #ret }, items))
 }
 
@@ -776,6 +797,28 @@ pub fn emit_module(
     Ok(header + &body)
 }
 
+/// The return expression built from the output arrays `out0`, `out1`, … (column-major
+/// matrices, as nalgebra stores them, and vectors).
+fn output_arrays(outputs: &[bool]) -> TokenStream {
+    let parts: Vec<TokenStream> = outputs
+        .iter()
+        .enumerate()
+        .map(|(k, &m)| {
+            let o = format_ident!("out{}", k);
+            if m {
+                quote!(SMatrix::from_array_storage(ArrayStorage(#o)))
+            } else {
+                quote!(SVector::from_array_storage(ArrayStorage([#o])))
+            }
+        })
+        .collect();
+    if parts.len() == 1 {
+        parts[0].clone()
+    } else {
+        quote!((#(#parts),*))
+    }
+}
+
 /// Where one root is stored: output number, and (column, row) of a matrix or the index of a
 /// vector.
 struct Slot {
@@ -824,41 +867,4 @@ fn output_slots(outputs: &[bool], nv: usize, roots: &[Id]) -> Vec<Slot> {
         }
     }
     slots
-}
-
-/// The function's return expression: its outputs (matrices column-major, as nalgebra stores
-/// them, then vectors) built from the scheduled roots, one `root` token per entry.
-fn return_value(
-    outputs: &[bool],
-    nv: usize,
-    roots: &[Id],
-    mut root: impl FnMut(Id) -> Result<TokenStream, String>,
-) -> Result<TokenStream, String> {
-    let mut parts = Vec::new();
-    let mut at = 0usize;
-    for &is_matrix in outputs {
-        if is_matrix {
-            let mut cols = Vec::with_capacity(nv);
-            for c in 0..nv {
-                let entries: Vec<TokenStream> = (0..nv)
-                    .map(|r| root(roots[at + r * nv + c]))
-                    .collect::<Result<_, _>>()?;
-                cols.push(quote!([#(#entries),*]));
-            }
-            parts.push(quote!(SMatrix::from_array_storage(ArrayStorage([#(#cols),*]))));
-            at += nv * nv;
-        } else {
-            let entries: Vec<TokenStream> = roots[at..at + nv]
-                .iter()
-                .map(|&r| root(r))
-                .collect::<Result<_, _>>()?;
-            parts.push(quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]]))));
-            at += nv;
-        }
-    }
-    Ok(if parts.len() == 1 {
-        parts.remove(0)
-    } else {
-        quote!((#(#parts),*))
-    })
 }
