@@ -30,6 +30,20 @@
 //! (`c × (ω_j × p) = ((c·p) 1 − p cᵀ) ω_j`). B acts on the angular part of a column only, and
 //! `B + Bᵀ = İ` holds because the two C's differ by a skew form: `ω_iᵀ X ω_j` with X skew.
 //!
+//! Q is formed without h_c. For a symmetric I and any ω, `I S(ω) + S(ω) I = S(tr(I) ω − I ω)`
+//! (check it on e_k: both sides are linear in ω and symmetric under transposition), so
+//! `S(I ω) = tr(I) S(ω) − I S(ω) − S(ω) I` and `−I S(ω) − S(I ω) = S(ω) I − tr(I) S(ω)`. The
+//! trace is invariant under rotation, `tr(R I Rᵀ) = tr I`, a number of the model, hence
+//!
+//! ```text
+//! Q = S(ω) J − p cᵀ + (c · p) 1,    J = I_c − tr(I) 1
+//! ```
+//!
+//! (a welded merge's `κ S(ω)`, see [`crate::tree::Merged::spread`], joins as
+//! `J = I_c + (κ − tr I) 1`): three additions on I_c's diagonal and one cross product per
+//! column of J, where the first form needed I_c ω and two matrix products (Aerobat's fused
+//! M + C + G: 2,557 → 2,497 operations).
+//!
 //! # Recursion
 //!
 //! The subtree sums `Ic_b = Σ I`, `Qc_b = Σ Q` and `Pc_b = Σ p` are accumulated from the
@@ -68,31 +82,27 @@ pub fn body_terms(
             let c = bf.com[f];
             let p = crate::momentum::linear_momentum(a, k, bf, f);
             let ic = &bi[f].ic;
-            let hc = sp::mv(a, ic, w);
             let cp = sp::dot3(a, c, p);
+            // −I_c S(ω) − S(I_c ω) = S(ω) I_c − tr(I_c) S(ω) for a symmetric I_c (from
+            // `I S(ω) + S(ω) I = S(tr(I) ω − I ω)`), and tr(I_c) = tr(R I Rᵀ) is the model's
+            // number: h_c = I_c ω is never formed. With the spread term κ S(ω) this is
+            // S(ω) J for J = I_c + (κ − tr I) 1: three additions on I_c's diagonal.
+            let tr = model.bodies[f].inertia[0][0]
+                + model.bodies[f].inertia[1][1]
+                + model.bodies[f].inertia[2][2];
+            let shift = a.constant(spread[f] - tr);
             let mut q = [[ZERO; 3]; 3];
-            for r in 0..3 {
-                for col in 0..3 {
-                    // −(I_c S(ω))_{r,col}: S(ω) column col is e_col-th column of the skew matrix.
-                    let (x, y) = ((col + 1) % 3, (col + 2) % 3);
-                    // S(ω) e_col = ω × e_col = w_y' e_x' − ... : column col has +ω[y] at row x
-                    // and −ω[x] at row y.
-                    let t1 = a.mul(ic[r][x], w[y]);
-                    let t2 = a.mul(ic[r][y], w[x]);
-                    let ics = a.sub(t1, t2);
-                    let mut e = a.neg(ics);
-                    // −S(h_c)_{r,col}.
-                    let shc = skew_entry(a, hc, r, col);
-                    e = a.sub(e, shc);
+            for col in 0..3 {
+                // Column col of S(ω) J is ω × (column col of J).
+                let mut jcol = [ic[0][col], ic[1][col], ic[2][col]];
+                jcol[col] = a.add(jcol[col], shift);
+                let wj = sp::cross(a, w, jcol);
+                for r in 0..3 {
                     // −p cᵀ + (c·p) 1.
                     let pc = a.mul(p[r], c[col]);
-                    e = a.sub(e, pc);
+                    let mut e = a.sub(wj[r], pc);
                     if r == col {
                         e = a.add(e, cp);
-                    } else if spread[f] != 0.0 {
-                        let sw = skew_entry(a, w, r, col);
-                        let ks = a.scale(spread[f], sw);
-                        e = a.add(e, ks);
                     }
                     q[r][col] = e;
                 }
@@ -100,19 +110,6 @@ pub fn body_terms(
             (q, p)
         })
         .collect()
-}
-
-/// S(x)_{r,c}.
-fn skew_entry(a: &mut Arena, x: V3, r: usize, c: usize) -> Id {
-    match (r, c) {
-        (0, 1) => a.neg(x[2]),
-        (0, 2) => x[1],
-        (1, 0) => x[2],
-        (1, 2) => a.neg(x[0]),
-        (2, 0) => a.neg(x[1]),
-        (2, 1) => x[0],
-        _ => ZERO,
-    }
 }
 
 /// C'_§4 in the primed velocities (before the frame correction of [`crate::recursive`]).
