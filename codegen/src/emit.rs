@@ -106,11 +106,7 @@ fn function_body(
         names.insert(arena.var_id(k), quote!(#ident));
     }
     let _ = floating;
-    for &k in &p.trig_vars {
-        let th = var_ident(t.vars[k as usize]);
-        let (s, c) = (format_ident!("s{}", k), format_ident!("c{}", k));
-        stmts.push(quote! { let (#s, #c) = crate::sin_cos(#th); });
-    }
+    stmts.push(trig_statement(t, &p.trig_vars));
     for (id, node) in arena.nodes().iter().enumerate() {
         match *node {
             Node::Sin(k) => {
@@ -485,11 +481,7 @@ fn chunked_body(
         let access = var_access(kind);
         stmts.push(quote! { let #ident = #access; });
     }
-    for &vk in &p.trig_vars {
-        let th = var_ident(t.vars[vk as usize]);
-        let (s, c) = (format_ident!("s{}", vk), format_ident!("c{}", vk));
-        stmts.push(quote! { let (#s, #c) = crate::sin_cos(#th); });
-    }
+    stmts.push(trig_statement(t, &p.trig_vars));
     stmts.push(quote! { let mut r = [0.0f64; #nreg]; });
     for &id in &order {
         if is_trig(id) {
@@ -867,4 +859,20 @@ fn output_slots(outputs: &[bool], nv: usize, roots: &[Id]) -> Vec<Slot> {
         }
     }
     slots
+}
+
+/// The sines and cosines of every joint angle in one statement: `crate::sin_cos_n` over all of
+/// them, so that the polynomial runs on SIMD lanes (one scalar `sin_cos` for a single angle).
+fn trig_statement(t: &Traced, trig_vars: &[u32]) -> TokenStream {
+    let th: Vec<_> = trig_vars
+        .iter()
+        .map(|&k| var_ident(t.vars[k as usize]))
+        .collect();
+    let s: Vec<_> = trig_vars.iter().map(|k| format_ident!("s{}", k)).collect();
+    let c: Vec<_> = trig_vars.iter().map(|k| format_ident!("c{}", k)).collect();
+    match trig_vars.len() {
+        0 => quote! {},
+        1 => quote! { let (#(#s)*, #(#c)*) = crate::sin_cos(#(#th)*); },
+        _ => quote! { let ([#(#s),*], [#(#c),*]) = crate::sin_cos_n([#(#th),*]); },
+    }
 }

@@ -213,6 +213,63 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// [`sin_cos`] of every element of `x`, bit for bit, written lane by lane without branches so
+/// that the compiler runs the polynomial on SIMD lanes. The quadrant comes from the low bits of
+/// the rounding sum instead of an `as i64` cast and a `match` (neither vectorizes). Any element
+/// out of [`sin_cos`]'s polynomial range (or NaN) sends the whole call to the scalar path.
+#[doc(hidden)]
+#[inline(always)]
+pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
+    const PIO2_1: f64 = 1.570_796_326_734_125_6;
+    const PIO2_1T: f64 = 6.077_100_506_506_192e-11;
+    const S1: f64 = -1.666_666_666_666_663_2e-1;
+    const S2: f64 = 8.333_333_333_322_49e-3;
+    const S3: f64 = -1.984_126_982_985_795e-4;
+    const S4: f64 = 2.755_731_370_707_006_8e-6;
+    const S5: f64 = -2.505_076_025_340_686_3e-8;
+    const S6: f64 = 1.589_690_995_211_55e-10;
+    const C1: f64 = 4.166_666_666_666_66e-2;
+    const C2: f64 = -1.388_888_888_887_411e-3;
+    const C3: f64 = 2.480_158_728_947_673e-5;
+    const C4: f64 = -2.755_731_435_139_066_3e-7;
+    const C5: f64 = 2.087_572_321_298_175e-9;
+    const C6: f64 = -1.135_964_755_778_819_5e-11;
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if x.iter().any(|v| !(v.abs() < 1.0e5)) {
+        let mut out = ([0.0; N], [0.0; N]);
+        for (i, &v) in x.iter().enumerate() {
+            (out.0[i], out.1[i]) = sin_cos(v);
+        }
+        return out;
+    }
+    let mut sin = [0.0; N];
+    let mut cos = [0.0; N];
+    for i in 0..N {
+        let t = x[i] * FRAC_2_PI + ROUND;
+        // 1.5·2^52 is a multiple of 4, so the sum's two low mantissa bits are n mod 4.
+        let quadrant = t.to_bits() & 3;
+        let n = t - ROUND;
+        let r = (x[i] - n * PIO2_1) - n * PIO2_1T;
+        let z = r * r;
+        let sp = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+        let s = r + (z * r) * (S1 + z * sp);
+        let cp = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        let c = w + (((1.0 - w) - hz) + z * cp);
+        // Quadrants 0..3 give (s, c), (c, −s), (−s, −c), (−c, s).
+        let odd = (quadrant & 1).wrapping_neg();
+        let (sb, cb) = (s.to_bits(), c.to_bits());
+        let first = (sb & !odd) | (cb & odd);
+        let second = (cb & !odd) | (sb & odd);
+        sin[i] = f64::from_bits(first ^ ((quadrant & 2) << 62));
+        cos[i] = f64::from_bits(second ^ (((quadrant + 1) & 2) << 62));
+    }
+    (sin, cos)
+}
+
 /// Writes a matrix row-major into `out` (length already checked by the caller).
 #[doc(hidden)]
 pub fn write_matrix<const R: usize, const C: usize>(

@@ -73,6 +73,40 @@ fn sin_cos_is_accurate() {
     }
 }
 
+/// The lane-wise `sin_cos_n` is the scalar `sin_cos` bit for bit, in every quadrant, at the
+/// quadrant boundaries, for ±0, and on the scalar fallback (out of range, NaN, infinity).
+#[test]
+fn sin_cos_n_equals_sin_cos_bit_for_bit() {
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    let mut xs = Vec::new();
+    let mut x = -400.0f64;
+    while x < 400.0 {
+        xs.push(x);
+        x += 0.000_913 * 7.0;
+    }
+    for k in -40..=40 {
+        let b = k as f64 * core::f64::consts::FRAC_PI_2;
+        xs.extend([b, b.next_up(), b.next_down(), -b]);
+    }
+    xs.extend([0.0, -0.0, 1e-300, -1e-300, 99_999.9, -99_999.9]);
+    for chunk in xs.chunks_exact(8) {
+        let x: [f64; 8] = chunk.try_into().expect("chunk of 8");
+        let (s, c) = generated::sin_cos_n(x);
+        for i in 0..8 {
+            let (s1, c1) = generated::sin_cos(x[i]);
+            assert!(same(s[i], s1) && same(c[i], c1), "x = {:e}", x[i]);
+        }
+    }
+    for bad in [1e6, -3e7, f64::INFINITY, f64::NAN] {
+        let x = [0.3, bad, -1.2];
+        let (s, c) = generated::sin_cos_n(x);
+        for i in 0..3 {
+            let (s1, c1) = generated::sin_cos(x[i]);
+            assert!(same(s[i], s1) && same(c[i], c1), "x = {:e}", x[i]);
+        }
+    }
+}
+
 /// Each compiled model carries the file it was compiled from, byte for byte: the models
 /// directory is read here independently of the build script.
 #[test]

@@ -140,7 +140,11 @@ fn probe_crate(root: &Path, source: &str) -> Result<(), String> {
     }
     let lib = lib.replace(
         include,
-        "/// The chain under study.\n#[allow(clippy::all, unused, non_snake_case, missing_docs)]\npub mod chain {\n    include!(\"chain.rs\");\n}\nstatic MODELS: [ModelEntry; 1] = [chain::ENTRY];",
+        "/// The chain under study.\n#[allow(clippy::all, unused, non_snake_case, missing_docs)]\npub mod chain {\n    include!(\"chain.rs\");\n}\nstatic MODELS: [ModelEntry; 1] = [chain::ENTRY];\n\
+         // The probe times code only: no embedded files, fingerprints or pipeline models.\n\
+         static MODEL_FILES: [(&str, &str); 0] = [];\n\
+         static FINGERPRINTS: [(&str, &str); 0] = [];\n\
+         static PIPELINE_MODELS: [&str; 0] = [];",
     );
     write(
         &root.join("Cargo.toml"),
