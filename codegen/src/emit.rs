@@ -170,34 +170,36 @@ fn function_body(
         let e = root_expr(&names, r)?;
         stmts.push(slots[k].store(&e));
     }
+    let fusion = fma_fusion(arena, p);
+    let absorbed: std::collections::HashSet<Id> = fusion.values().map(|f| f.product).collect();
     for (n, &id) in p.lets.iter().enumerate() {
+        if absorbed.contains(&id) {
+            continue; // emitted inside the sum that is its only use
+        }
         let tmp = format_ident!("t{}", n);
-        let rhs = match arena.node(id) {
-            Node::Add(a, b) => {
-                let folded = |x: Id| match arena.node(x) {
-                    Node::Neg(y) if p.folded_neg[x as usize] => Some(y),
-                    _ => None,
+        let rhs = match fusion.get(&id) {
+            Some(f) => {
+                let Node::Mul(x, y) = arena.node(f.product) else {
+                    return Err(format!(
+                        "internal: fused node {} is not a product",
+                        f.product
+                    ));
                 };
-                if let Some(y) = folded(b) {
-                    let (a, y) = (name_of(&names, a)?, name_of(&names, y)?);
-                    quote!(#a - #y)
-                } else if let Some(y) = folded(a) {
-                    let (b, y) = (name_of(&names, b)?, name_of(&names, y)?);
-                    quote!(#b - #y)
+                let (x, y) = (name_of(&names, x)?, name_of(&names, y)?);
+                let c = match arena.node(f.addend) {
+                    Node::Neg(z) if p.folded_neg[f.addend as usize] => {
+                        let z = name_of(&names, z)?;
+                        quote!(-#z)
+                    }
+                    _ => name_of(&names, f.addend)?,
+                };
+                if f.subtract {
+                    quote!(crate::fma(-#x, #y, #c))
                 } else {
-                    let (a, b) = (name_of(&names, a)?, name_of(&names, b)?);
-                    quote!(#a + #b)
+                    quote!(crate::fma(#x, #y, #c))
                 }
             }
-            Node::Mul(a, b) => {
-                let (a, b) = (name_of(&names, a)?, name_of(&names, b)?);
-                quote!(#a * #b)
-            }
-            Node::Neg(a) => {
-                let a = name_of(&names, a)?;
-                quote!(-#a)
-            }
-            other => return Err(format!("internal: unexpected scheduled node {other:?}")),
+            None => let_rhs(arena, p, id, &|x| name_of(&names, x))?,
         };
         stmts.push(quote! { let #tmp = #rhs; });
         names.insert(id, quote!(#tmp));
@@ -875,4 +877,59 @@ fn trig_statement(t: &Traced, trig_vars: &[u32]) -> TokenStream {
         1 => quote! { let (#(#s)*, #(#c)*) = crate::sin_cos(#(#th)*); },
         _ => quote! { let ([#(#s),*], [#(#c),*]) = crate::sin_cos_n([#(#th),*]); },
     }
+}
+
+/// A product folded into the sum that is its only use: `c + x·y` becomes `crate::fma(x, y, c)`
+/// and `c − x·y` becomes `crate::fma(-x, y, c)`.
+struct Fusion {
+    product: Id,
+    subtract: bool,
+    addend: Id,
+}
+
+/// The fused multiply-adds of an unchunked function, by sum. A product qualifies when it is
+/// a `let` whose one use is that sum (not an output); each sum absorbs at most one product.
+fn fma_fusion(arena: &Arena, p: &Program) -> HashMap<Id, Fusion> {
+    let mut uses: HashMap<Id, u32> = HashMap::new();
+    for &id in &p.lets {
+        for o in operands(arena, p, id) {
+            *uses.entry(o).or_default() += 1;
+        }
+    }
+    for &r in &p.roots {
+        *uses.entry(r).or_default() += 1;
+        if let Node::Neg(y) = arena.node(r)
+            && p.folded_neg[r as usize]
+        {
+            *uses.entry(y).or_default() += 1;
+        }
+    }
+    let is_let: std::collections::HashSet<Id> = p.lets.iter().copied().collect();
+    let mut fusion = HashMap::new();
+    for &id in &p.lets {
+        let Node::Add(a, b) = arena.node(id) else {
+            continue;
+        };
+        for (x, other) in [(b, a), (a, b)] {
+            let (m, subtract) = match arena.node(x) {
+                Node::Neg(y) if p.folded_neg[x as usize] => (y, true),
+                _ => (x, false),
+            };
+            if matches!(arena.node(m), Node::Mul(..))
+                && is_let.contains(&m)
+                && uses.get(&m) == Some(&1)
+            {
+                fusion.insert(
+                    id,
+                    Fusion {
+                        product: m,
+                        subtract,
+                        addend: other,
+                    },
+                );
+                break;
+            }
+        }
+    }
+    fusion
 }

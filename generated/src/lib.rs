@@ -213,6 +213,22 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `a·b + c`, rounded once where the target has fused multiply-add (x86-64-v3, the workspace's
+/// default, and aarch64), else a product and a sum. The generated code folds each product
+/// whose only use is a sum into one of these.
+#[doc(hidden)]
+#[inline(always)]
+pub fn fma(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(all(feature = "std", any(target_feature = "fma", target_arch = "aarch64")))]
+    {
+        a.mul_add(b, c)
+    }
+    #[cfg(not(all(feature = "std", any(target_feature = "fma", target_arch = "aarch64"))))]
+    {
+        a * b + c
+    }
+}
+
 /// [`sin_cos`] of every element of `x`, bit for bit, written lane by lane without branches so
 /// that the compiler runs the polynomial on SIMD lanes. The quadrant comes from the low bits of
 /// the rounding sum instead of an `as i64` cast and a `match` (neither vectorizes). Any element
