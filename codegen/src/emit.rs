@@ -178,27 +178,7 @@ fn function_body(
         }
         let tmp = format_ident!("t{}", n);
         let rhs = match fusion.get(&id) {
-            Some(f) => {
-                let Node::Mul(x, y) = arena.node(f.product) else {
-                    return Err(format!(
-                        "internal: fused node {} is not a product",
-                        f.product
-                    ));
-                };
-                let (x, y) = (name_of(&names, x)?, name_of(&names, y)?);
-                let c = match arena.node(f.addend) {
-                    Node::Neg(z) if p.folded_neg[f.addend as usize] => {
-                        let z = name_of(&names, z)?;
-                        quote!(-#z)
-                    }
-                    _ => name_of(&names, f.addend)?,
-                };
-                if f.subtract {
-                    quote!(crate::fma(-#x, #y, #c))
-                } else {
-                    quote!(crate::fma(#x, #y, #c))
-                }
-            }
+            Some(f) => fma_rhs(arena, p, f, &|x| name_of(&names, x))?,
             None => let_rhs(arena, p, id, &|x| name_of(&names, x))?,
         };
         stmts.push(quote! { let #tmp = #rhs; });
@@ -308,6 +288,10 @@ fn chunked_body(
         def.insert(id, (n / CHUNK_SIZE, n));
     }
     let is_trig = |id: Id| matches!(arena.node(id), Node::Sin(_) | Node::Cos(_));
+    // A product is folded only into a sum of its own chunk.
+    let mut fusion = fma_fusion(arena, p);
+    fusion.retain(|sum, f| def.get(sum).map(|d| d.0) == def.get(&f.product).map(|d| d.0));
+    let absorbed: std::collections::HashSet<Id> = fusion.values().map(|f| f.product).collect();
     // Registers: lets used outside their chunk, trig values used in chunks.
     let mut reg: HashMap<Id, usize> = HashMap::new();
     let mut order: Vec<Id> = Vec::new();
@@ -439,14 +423,21 @@ fn chunked_body(
             stmts.push(quote! { let #name = r[#i]; });
         }
         for &id in lets {
+            if absorbed.contains(&id) {
+                continue; // emitted inside the sum that is its only use
+            }
             let name = local(id);
-            let rhs = let_rhs(arena, p, id, &|x| {
+            let operand = |x: Id| {
                 if def.contains_key(&x) || base_name(x).is_some() {
                     Ok(local(x))
                 } else {
                     Err(format!("internal: operand {x} has no name"))
                 }
-            })?;
+            };
+            let rhs = match fusion.get(&id) {
+                Some(f) => fma_rhs(arena, p, f, &operand)?,
+                None => let_rhs(arena, p, id, &operand)?,
+            };
             stmts.push(quote! { let #name = #rhs; });
             if reg.contains_key(&id) {
                 let i = reg_lit(id);
@@ -887,7 +878,7 @@ struct Fusion {
     addend: Id,
 }
 
-/// The fused multiply-adds of an unchunked function, by sum. A product qualifies when it is
+/// The fused multiply-adds of a function, by sum. A product qualifies when it is
 /// a `let` whose one use is that sum (not an output); each sum absorbs at most one product.
 fn fma_fusion(arena: &Arena, p: &Program) -> HashMap<Id, Fusion> {
     let mut uses: HashMap<Id, u32> = HashMap::new();
@@ -932,4 +923,32 @@ fn fma_fusion(arena: &Arena, p: &Program) -> HashMap<Id, Fusion> {
         }
     }
     fusion
+}
+
+/// The right-hand side of a sum with a folded product (see [`Fusion`]).
+fn fma_rhs(
+    arena: &Arena,
+    p: &Program,
+    f: &Fusion,
+    name: &dyn Fn(Id) -> Result<TokenStream, String>,
+) -> Result<TokenStream, String> {
+    let Node::Mul(x, y) = arena.node(f.product) else {
+        return Err(format!(
+            "internal: fused node {} is not a product",
+            f.product
+        ));
+    };
+    let (x, y) = (name(x)?, name(y)?);
+    let c = match arena.node(f.addend) {
+        Node::Neg(z) if p.folded_neg[f.addend as usize] => {
+            let z = name(z)?;
+            quote!(-#z)
+        }
+        _ => name(f.addend)?,
+    };
+    Ok(if f.subtract {
+        quote!(crate::fma(-#x, #y, #c))
+    } else {
+        quote!(crate::fma(#x, #y, #c))
+    })
 }
