@@ -158,14 +158,7 @@ fn function_body(
         }
         name_of(names, id)
     };
-    for (k, out) in spec.outputs.iter().enumerate() {
-        let o = format_ident!("out{}", k);
-        stmts.push(if *out {
-            quote! { let mut #o = [[0.0f64; NV]; NV]; }
-        } else {
-            quote! { let mut #o = [0.0f64; NV]; }
-        });
-    }
+    stmts.extend(output_declarations(spec.outputs));
     for &(k, r) in &early {
         let e = root_expr(&names, r)?;
         stmts.push(slots[k].store(&e));
@@ -483,14 +476,7 @@ fn chunked_body(
             stmts.push(quote! { r[#i] = #name; });
         }
     }
-    for (k, out) in spec.outputs.iter().enumerate() {
-        let o = format_ident!("out{}", k);
-        stmts.push(if *out {
-            quote! { let mut #o = [[0.0f64; NV]; NV]; }
-        } else {
-            quote! { let mut #o = [0.0f64; NV]; }
-        });
-    }
+    stmts.extend(output_declarations(spec.outputs));
     for &(slot, root) in &early {
         let o = root_operand(root);
         let x = base_name(o).ok_or_else(|| format!("internal: root {o} has no name"))?;
@@ -951,4 +937,20 @@ fn fma_rhs(
     } else {
         quote!(crate::fma(#x, #y, #c))
     })
+}
+
+/// `let mut outK = …;` for each output: an NV × NV array for a matrix, NV for a vector.
+fn output_declarations(outputs: &[bool]) -> Vec<TokenStream> {
+    outputs
+        .iter()
+        .enumerate()
+        .map(|(k, &matrix)| {
+            let o = format_ident!("out{}", k);
+            if matrix {
+                quote! { let mut #o = [[0.0f64; NV]; NV]; }
+            } else {
+                quote! { let mut #o = [0.0f64; NV]; }
+            }
+        })
+        .collect()
 }

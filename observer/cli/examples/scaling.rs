@@ -207,7 +207,7 @@ fn run() -> Result<(), String> {
     let args = Args::parse();
     let target_root = std::env::var("CARGO_TARGET_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|_| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target"));
+        .unwrap_or_else(|_| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target"));
     let root = target_root.join("scaling-probe/crate");
     let probe_target = target_root.join("scaling-probe/target");
     let pb = ProgressBar::new(args.sizes.len() as u64);
