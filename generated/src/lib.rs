@@ -165,6 +165,31 @@ pub fn pipeline_models() -> &'static [&'static str] {
 #[doc(hidden)]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
+    // Written so that NaN also takes the fallback.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(x.abs() < 1.0e5) {
+        #[cfg(feature = "std")]
+        {
+            return x.sin_cos();
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            return libm::sincos(x);
+        }
+    }
+    let (quadrant, s, c) = reduced_sin_cos(x);
+    match quadrant {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// The shared core of [`sin_cos`] and [`sin_cos_n`], for |x| < 1e5: x = n·π/2 + r with
+/// |r| ≤ π/4, and `(n mod 4, sin r, cos r)`.
+#[inline(always)]
+fn reduced_sin_cos(x: f64) -> (u64, f64, f64) {
     const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
     // π/2 = PIO2_1 + PIO2_1T; PIO2_1 has 33 significant bits, so n·PIO2_1 is exact for |n| < 2^20.
     const PIO2_1: f64 = 1.570_796_326_734_125_6;
@@ -183,19 +208,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     const C6: f64 = -1.135_964_755_778_819_5e-11;
     // Adding and subtracting 1.5·2^52 rounds to the nearest integer (core has no f64::round).
     const ROUND: f64 = 6_755_399_441_055_744.0;
-    // Written so that NaN also takes the fallback.
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-    if !(x.abs() < 1.0e5) {
-        #[cfg(feature = "std")]
-        {
-            return x.sin_cos();
-        }
-        #[cfg(not(feature = "std"))]
-        {
-            return libm::sincos(x);
-        }
-    }
-    let n = (x * FRAC_2_PI + ROUND) - ROUND;
+    let t = x * FRAC_2_PI + ROUND;
+    // 1.5·2^52 is a multiple of 4, so the sum's two low mantissa bits are n mod 4 (an integer
+    // operation, which vectorizes where an `as i64` cast does not).
+    let quadrant = t.to_bits() & 3;
+    let n = t - ROUND;
     let r = (x - n * PIO2_1) - n * PIO2_1T;
     let z = r * r;
     let sp = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
@@ -204,13 +221,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let c = w + (((1.0 - w) - hz) + z * cp);
-    // |n| < 2^17 here, so the cast is exact.
-    match (n as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    (quadrant, s, c)
 }
 
 /// `a·b + c`, rounded once where the target has fused multiply-add (x86-64-v3, the workspace's
@@ -230,28 +241,12 @@ pub fn fma(a: f64, b: f64, c: f64) -> f64 {
 }
 
 /// [`sin_cos`] of every element of `x`, bit for bit, written lane by lane without branches so
-/// that the compiler runs the polynomial on SIMD lanes. The quadrant comes from the low bits of
-/// the rounding sum instead of an `as i64` cast and a `match` (neither vectorizes). Any element
+/// that the compiler runs the polynomial on SIMD lanes: the quadrant is applied by bit selects
+/// instead of a `match` (which does not vectorize). Any element
 /// out of [`sin_cos`]'s polynomial range (or NaN) sends the whole call to the scalar path.
 #[doc(hidden)]
 #[inline(always)]
 pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
-    const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
-    const PIO2_1: f64 = 1.570_796_326_734_125_6;
-    const PIO2_1T: f64 = 6.077_100_506_506_192e-11;
-    const S1: f64 = -1.666_666_666_666_663_2e-1;
-    const S2: f64 = 8.333_333_333_322_49e-3;
-    const S3: f64 = -1.984_126_982_985_795e-4;
-    const S4: f64 = 2.755_731_370_707_006_8e-6;
-    const S5: f64 = -2.505_076_025_340_686_3e-8;
-    const S6: f64 = 1.589_690_995_211_55e-10;
-    const C1: f64 = 4.166_666_666_666_66e-2;
-    const C2: f64 = -1.388_888_888_887_411e-3;
-    const C3: f64 = 2.480_158_728_947_673e-5;
-    const C4: f64 = -2.755_731_435_139_066_3e-7;
-    const C5: f64 = 2.087_572_321_298_175e-9;
-    const C6: f64 = -1.135_964_755_778_819_5e-11;
-    const ROUND: f64 = 6_755_399_441_055_744.0;
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if x.iter().any(|v| !(v.abs() < 1.0e5)) {
         let mut out = ([0.0; N], [0.0; N]);
@@ -263,18 +258,7 @@ pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut sin = [0.0; N];
     let mut cos = [0.0; N];
     for i in 0..N {
-        let t = x[i] * FRAC_2_PI + ROUND;
-        // 1.5·2^52 is a multiple of 4, so the sum's two low mantissa bits are n mod 4.
-        let quadrant = t.to_bits() & 3;
-        let n = t - ROUND;
-        let r = (x[i] - n * PIO2_1) - n * PIO2_1T;
-        let z = r * r;
-        let sp = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-        let s = r + (z * r) * (S1 + z * sp);
-        let cp = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-        let hz = 0.5 * z;
-        let w = 1.0 - hz;
-        let c = w + (((1.0 - w) - hz) + z * cp);
+        let (quadrant, s, c) = reduced_sin_cos(x[i]);
         // Quadrants 0..3 give (s, c), (c, −s), (−s, −c), (−c, s).
         let odd = (quadrant & 1).wrapping_neg();
         let (sb, cb) = (s.to_bits(), c.to_bits());
