@@ -18,6 +18,7 @@
 
 use crate::expr::{Arena, Id, ONE, ZERO};
 use crate::model::{JointKind, Model};
+use crate::spatial::{self as sp, M3, V3, identity};
 use crate::tree::Tree;
 use std::collections::HashMap;
 
@@ -113,10 +114,8 @@ pub struct Traced {
     pub bias: Vec<Id>,
 }
 
-type V3 = [Id; 3];
-/// Row-major 3×3.
-type M3 = [[Id; 3]; 3];
-
+/// The 3-vector and 3×3 primitives of [`crate::spatial`] (shared arithmetic; the §4
+/// algorithm above them stays independent of the recursive modules).
 struct Ops<'a>(&'a mut Arena);
 
 impl Ops<'_> {
@@ -124,106 +123,43 @@ impl Ops<'_> {
         self.0.constant(x)
     }
     fn add3(&mut self, x: V3, y: V3) -> V3 {
-        [
-            self.0.add(x[0], y[0]),
-            self.0.add(x[1], y[1]),
-            self.0.add(x[2], y[2]),
-        ]
+        sp::add3(self.0, x, y)
     }
     fn sub3(&mut self, x: V3, y: V3) -> V3 {
-        [
-            self.0.sub(x[0], y[0]),
-            self.0.sub(x[1], y[1]),
-            self.0.sub(x[2], y[2]),
-        ]
+        sp::sub3(self.0, x, y)
     }
     fn scale3(&mut self, k: Id, x: V3) -> V3 {
-        [
-            self.0.mul(k, x[0]),
-            self.0.mul(k, x[1]),
-            self.0.mul(k, x[2]),
-        ]
+        sp::scale3(self.0, k, x)
     }
     fn dot3(&mut self, x: V3, y: V3) -> Id {
-        self.0.dot(&x, &y)
+        sp::dot3(self.0, x, y)
     }
     fn cross(&mut self, x: V3, y: V3) -> V3 {
-        let a = &mut *self.0;
-        let t0 = a.mul(x[1], y[2]);
-        let t1 = a.mul(x[2], y[1]);
-        let t2 = a.mul(x[2], y[0]);
-        let t3 = a.mul(x[0], y[2]);
-        let t4 = a.mul(x[0], y[1]);
-        let t5 = a.mul(x[1], y[0]);
-        [a.sub(t0, t1), a.sub(t2, t3), a.sub(t4, t5)]
+        sp::cross(self.0, x, y)
     }
     /// m v.
     fn mv(&mut self, m: &M3, v: V3) -> V3 {
-        [
-            self.0.dot(&m[0], &v),
-            self.0.dot(&m[1], &v),
-            self.0.dot(&m[2], &v),
-        ]
+        sp::mv(self.0, m, v)
     }
     /// mᵀ v.
     fn mtv(&mut self, m: &M3, v: V3) -> V3 {
-        let t = transpose(m);
-        self.mv(&t, v)
+        sp::mtv(self.0, m, v)
     }
     /// x y.
     fn mm(&mut self, x: &M3, y: &M3) -> M3 {
-        let mut out = [[ZERO; 3]; 3];
-        for (r, row) in out.iter_mut().enumerate() {
-            for (c, o) in row.iter_mut().enumerate() {
-                let col = [y[0][c], y[1][c], y[2][c]];
-                *o = self.0.dot(&x[r], &col);
-            }
-        }
-        out
+        sp::mm(self.0, x, y)
     }
     /// Numeric 3×3 times symbolic vector.
     fn nmv(&mut self, m: &[[f64; 3]; 3], v: V3) -> V3 {
-        let mut out = [ZERO; 3];
-        for (o, row) in out.iter_mut().zip(m) {
-            let k: Vec<Id> = row.iter().map(|&x| self.0.constant(x)).collect();
-            *o = self.0.dot(&k, &v);
-        }
-        out
+        sp::nmv(self.0, m, v)
     }
     fn const3(&mut self, v: [f64; 3]) -> V3 {
-        [self.c(v[0]), self.c(v[1]), self.c(v[2])]
+        sp::const3(self.0, v)
     }
-    /// Rotation by angle θ (given as s = sin θ, c = cos θ) about a unit axis:
-    /// R = (I − aaᵀ) c + S(a) s + aaᵀ, with the numeric coefficients folded first so
-    /// that principal axes give the familiar sparse matrices exactly.
+    /// Rotation by angle θ (sin θ = s, cos θ = c) about a unit axis.
     fn rot(&mut self, a: [f64; 3], s: Id, c: Id) -> M3 {
-        let sk = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]];
-        let mut out = [[ZERO; 3]; 3];
-        for (i, row) in out.iter_mut().enumerate() {
-            for (j, o) in row.iter_mut().enumerate() {
-                let aa = a[i] * a[j];
-                let delta = if i == j { 1.0 } else { 0.0 };
-                let t1 = self.0.scale(delta - aa, c);
-                let t2 = self.0.scale(sk[i][j], s);
-                let k = self.c(aa);
-                let t = self.0.add(t1, t2);
-                *o = self.0.add(t, k);
-            }
-        }
-        out
+        sp::rot(self.0, a, s, c)
     }
-}
-
-fn transpose(m: &M3) -> M3 {
-    [
-        [m[0][0], m[1][0], m[2][0]],
-        [m[0][1], m[1][1], m[2][1]],
-        [m[0][2], m[1][2], m[2][2]],
-    ]
-}
-
-fn identity() -> M3 {
-    [[ONE, ZERO, ZERO], [ZERO, ONE, ZERO], [ZERO, ZERO, ONE]]
 }
 
 /// Per-body quantities in the base frame and primed velocities.
