@@ -3,7 +3,7 @@
 //!
 //! The emitted text is meant to be `include!`d inside a `mod` of the
 //! `generated` crate (so it has no inner attributes) and refers to
-//! `crate::{nalgebra, Dynamics, FloatingConfig, FixedConfig, ModelEntry, sin_cos}`
+//! `crate::{nalgebra, Dynamics, FloatingConfig, FixedConfig, ModelEntry, sin_cos, sin_cos_n, fma}`
 //! and the crate's slice helpers.
 
 use crate::expr::{Arena, Id, Node};
