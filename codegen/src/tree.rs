@@ -158,14 +158,7 @@ pub fn merge_welded(model: &Model) -> Merged {
                 }
             }
         }
-        // Exactly symmetric, as the model's inertias are.
-        for r in 0..3 {
-            for col in 0..r {
-                let x = 0.5 * (inertia[r][col] + inertia[col][r]);
-                inertia[r][col] = x;
-                inertia[col][r] = x;
-            }
-        }
+        symmetrize(&mut inertia);
         kept.mass = m;
         kept.com = c;
         kept.inertia = inertia;
@@ -235,13 +228,7 @@ pub fn align_axes(model: &Model) -> Model {
         }
         body.com = mat_vec(&qt, body.com);
         let mut inertia = mat_mul(&mat_mul(&qt, &body.inertia), &q);
-        for r in 0..3 {
-            for c in 0..r {
-                let x = 0.5 * (inertia[r][c] + inertia[c][r]);
-                inertia[r][c] = x;
-                inertia[c][r] = x;
-            }
-        }
+        symmetrize(&mut inertia);
         body.inertia = inertia;
         for child in out.bodies.iter_mut().skip(b + 1) {
             if child.parent == Some(b) {
@@ -351,5 +338,17 @@ impl Tree {
         self.support
             .iter()
             .any(|s| s.contains(&a) && s.contains(&b))
+    }
+}
+
+/// Makes a computed inertia exactly symmetric, as the model's inertias are (rounding in a
+/// sum or a rotation leaves the two triangles a few ulps apart).
+fn symmetrize(m: &mut [[f64; 3]; 3]) {
+    for r in 0..3 {
+        for c in 0..r {
+            let x = 0.5 * (m[r][c] + m[c][r]);
+            m[r][c] = x;
+            m[c][r] = x;
+        }
     }
 }
