@@ -325,6 +325,9 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         }
         programs.extend(best);
     }
+    for (p, outputs) in programs.iter_mut().zip(OUTPUTS) {
+        optimize::order_by_columns(&traced.arena, p, outputs, traced.nv);
+    }
     if share_coriolis {
         programs[1] = programs[6].clone();
     }

@@ -8,7 +8,8 @@
 # renames its packages' version so that Cargo accepts both copies in one build, and builds a
 # throw-away crate (generated/bench/compare/main.rs) depending on both `generated` crates,
 # with models/aerobat.json and models/urdf_quadruped.json only (AEROBAT_MODELS_DIR). It then
-# times the fused mass_coriolis_gravity and momentum_observer_vector of both, in alternating
+# times the fused mass_coriolis_gravity and momentum_observer_vector of both, and mass_matrix and
+# coriolis_matrix alone, in alternating
 # batches of 64 calls over the same random states (64 hot, then 4,096 cold), and prints the
 # medians and the median of the per-round ratios. The crate lives outside the workspace, so
 # the workspace's .cargo/config.toml does not apply: set RUSTFLAGS (for example

@@ -1,5 +1,6 @@
 //! `generated/bench/compare.sh`: the fused functions of this checkout's `generated` (new)
-//! against another revision's (`gen_base`), alternating batches over the same states.
+//! against another revision's (`gen_base`), alternating batches over the same states: the fused
+//! functions, and M and C alone.
 use generated::nalgebra::{Matrix3, SVector, Vector3};
 use std::hint::black_box;
 use std::time::Instant;
@@ -58,17 +59,26 @@ macro_rules! cmp {
             .collect();
         let len = raw.len();
         let calls = 64usize;
-        for what in ["mcg", "momobs"] {
+        for what in ["mcg", "momobs", "m", "c"] {
             let (mut tn, mut to, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
             let mut i = 0usize;
             for round in 0..1201 {
                 let t = Instant::now();
                 for _ in 0..calls {
                     let (q, v) = black_box(&sn[i % len]);
-                    if what == "mcg" {
-                        black_box(n::mass_coriolis_gravity(q, v));
-                    } else {
-                        black_box(n::momentum_observer_vector(q, v));
+                    match what {
+                        "mcg" => {
+                            black_box(n::mass_coriolis_gravity(q, v));
+                        }
+                        "momobs" => {
+                            black_box(n::momentum_observer_vector(q, v));
+                        }
+                        "m" => {
+                            black_box(n::mass_matrix(q));
+                        }
+                        _ => {
+                            black_box(n::coriolis_matrix(q, v));
+                        }
                     }
                     i += 1;
                 }
@@ -76,10 +86,19 @@ macro_rules! cmp {
                 let t = Instant::now();
                 for _ in 0..calls {
                     let (q, v) = black_box(&so[i % len]);
-                    if what == "mcg" {
-                        black_box(o::mass_coriolis_gravity(q, v));
-                    } else {
-                        black_box(o::momentum_observer_vector(q, v));
+                    match what {
+                        "mcg" => {
+                            black_box(o::mass_coriolis_gravity(q, v));
+                        }
+                        "momobs" => {
+                            black_box(o::momentum_observer_vector(q, v));
+                        }
+                        "m" => {
+                            black_box(o::mass_matrix(q));
+                        }
+                        _ => {
+                            black_box(o::coriolis_matrix(q, v));
+                        }
                     }
                     i += 1;
                 }
