@@ -7,6 +7,7 @@
 //! and the crate's slice helpers.
 
 use crate::expr::{Arena, Id, Node};
+use crate::lanes::{Lanes, strip};
 use crate::model::Model;
 use crate::optimize::{OpCounts, Program};
 use crate::trace::{Traced, VarKind};
@@ -30,6 +31,8 @@ pub struct FunctionSpec<'a> {
     /// Emit the function as output `.1` (the index) of another emitted function with the same
     /// arguments instead of its own body (one copy of large code; see `codegen::generate`).
     pub delegate: Option<(&'static str, usize)>,
+    /// Mirrored pairs to compute in two-lane vectors ([`crate::lanes`]); unchunked functions only.
+    pub lanes: Option<&'a Lanes>,
 }
 
 fn var_ident(kind: VarKind) -> Ident {
@@ -90,35 +93,14 @@ fn function_body(
     if chunk {
         return chunked_body(t, spec, consts);
     }
+    if let Some(lanes) = spec.lanes.filter(|l| !l.is_empty()) {
+        return Ok((lane_body(t, spec, consts, lanes)?, Vec::new()));
+    }
     let arena = &t.arena;
     let p = spec.program;
-    let mut names: HashMap<Id, TokenStream> = HashMap::new();
+    let (mut stmts, mut names) = prologue(t, p);
     for (&id, name) in consts {
         names.insert(id, quote!(#name));
-    }
-    let mut stmts = Vec::new();
-    let floating = t.floating;
-    for &k in &p.vars {
-        let kind = t.vars[k as usize];
-        let ident = var_ident(kind);
-        let access = var_access(kind);
-        stmts.push(quote! { let #ident = #access; });
-        names.insert(arena.var_id(k), quote!(#ident));
-    }
-    let _ = floating;
-    stmts.push(trig_statement(t, &p.trig_vars));
-    for (id, node) in arena.nodes().iter().enumerate() {
-        match *node {
-            Node::Sin(k) => {
-                let s = format_ident!("s{}", k);
-                names.insert(id as Id, quote!(#s));
-            }
-            Node::Cos(k) => {
-                let c = format_ident!("c{}", k);
-                names.insert(id as Id, quote!(#c));
-            }
-            _ => {}
-        }
     }
     let zero = quote!(0.0);
     let name_of = |names: &HashMap<Id, TokenStream>, id: Id| -> Result<TokenStream, String> {
@@ -130,25 +112,7 @@ fn function_body(
             .cloned()
             .ok_or_else(|| format!("internal: node {id} used before definition"))
     };
-    // Each output entry is stored into its output array as soon as its value exists, so that
-    // no output stays live in a register (or a spill slot) until the end of the function. Zero
-    // entries are stored too: with every byte written, LLVM drops most of the arrays' zeroing.
-    let slots = output_slots(spec.outputs, t.nv, &p.roots);
-    let anchor = |id: Id| -> Option<Id> {
-        let x = match arena.node(id) {
-            Node::Neg(y) if p.folded_neg[id as usize] => y,
-            _ => id,
-        };
-        matches!(arena.node(x), Node::Add(..) | Node::Mul(..) | Node::Neg(_)).then_some(x)
-    };
-    let mut stores_after: HashMap<Id, Vec<(usize, Id)>> = HashMap::new();
-    let mut early: Vec<(usize, Id)> = Vec::new();
-    for (k, &r) in p.roots.iter().enumerate() {
-        match anchor(r) {
-            Some(x) => stores_after.entry(x).or_default().push((k, r)),
-            None => early.push((k, r)),
-        }
-    }
+    let plan = StorePlan::new(arena, p, spec.outputs, t.nv);
     let root_expr = |names: &HashMap<Id, TokenStream>, id: Id| -> Result<TokenStream, String> {
         if let Node::Neg(y) = arena.node(id)
             && p.folded_neg[id as usize]
@@ -159,9 +123,9 @@ fn function_body(
         name_of(names, id)
     };
     stmts.extend(output_declarations(spec.outputs));
-    for &(k, r) in &early {
+    for &(k, r) in &plan.early {
         let e = root_expr(&names, r)?;
-        stmts.push(slots[k].store(&e));
+        stmts.push(plan.slots[k].store(&e));
     }
     let fusion = fma_fusion(arena, p);
     let absorbed: std::collections::HashSet<Id> = fusion.values().map(|f| f.product).collect();
@@ -176,13 +140,84 @@ fn function_body(
         };
         stmts.push(quote! { let #tmp = #rhs; });
         names.insert(id, quote!(#tmp));
-        for &(k, r) in stores_after.get(&id).map(Vec::as_slice).unwrap_or(&[]) {
+        for &(k, r) in plan.after(id) {
             let e = root_expr(&names, r)?;
-            stmts.push(slots[k].store(&e));
+            stmts.push(plan.slots[k].store(&e));
         }
     }
     let ret = output_arrays(spec.outputs);
     Ok((quote! { #(#stmts)* #ret }, Vec::new()))
+}
+
+/// The input loads and the trigonometry of a function, and the names they give to the
+/// variable, sine and cosine nodes.
+fn prologue(t: &Traced, p: &Program) -> (Vec<TokenStream>, HashMap<Id, TokenStream>) {
+    let arena = &t.arena;
+    let mut names: HashMap<Id, TokenStream> = HashMap::new();
+    let mut stmts = Vec::new();
+    for &k in &p.vars {
+        let kind = t.vars[k as usize];
+        let ident = var_ident(kind);
+        let access = var_access(kind);
+        stmts.push(quote! { let #ident = #access; });
+        names.insert(arena.var_id(k), quote!(#ident));
+    }
+    stmts.push(trig_statement(t, &p.trig_vars));
+    for (id, node) in arena.nodes().iter().enumerate() {
+        match *node {
+            Node::Sin(k) => {
+                let s = format_ident!("s{}", k);
+                names.insert(id as Id, quote!(#s));
+            }
+            Node::Cos(k) => {
+                let c = format_ident!("c{}", k);
+                names.insert(id as Id, quote!(#c));
+            }
+            _ => {}
+        }
+    }
+    (stmts, names)
+}
+
+/// Where and when each output entry is stored: as soon as its value exists, so that no output
+/// stays live in a register (or a spill slot) until the end of the function. Zero entries are
+/// stored too: with every byte written, LLVM drops most of the arrays' zeroing.
+struct StorePlan {
+    slots: Vec<Slot>,
+    /// Roots (by position) stored right after the let they are read from.
+    stores_after: HashMap<Id, Vec<(usize, Id)>>,
+    /// Roots that are inputs or constants, stored first.
+    early: Vec<(usize, Id)>,
+}
+
+impl StorePlan {
+    fn new(arena: &Arena, p: &Program, outputs: &[bool], nv: usize) -> Self {
+        let slots = output_slots(outputs, nv, &p.roots);
+        let anchor = |id: Id| -> Option<Id> {
+            let x = match arena.node(id) {
+                Node::Neg(y) if p.folded_neg[id as usize] => y,
+                _ => id,
+            };
+            matches!(arena.node(x), Node::Add(..) | Node::Mul(..) | Node::Neg(_)).then_some(x)
+        };
+        let mut stores_after: HashMap<Id, Vec<(usize, Id)>> = HashMap::new();
+        let mut early: Vec<(usize, Id)> = Vec::new();
+        for (k, &r) in p.roots.iter().enumerate() {
+            match anchor(r) {
+                Some(x) => stores_after.entry(x).or_default().push((k, r)),
+                None => early.push((k, r)),
+            }
+        }
+        StorePlan {
+            slots,
+            stores_after,
+            early,
+        }
+    }
+
+    fn after(&self, id: Id) -> &[(usize, Id)] {
+        self.stores_after.get(&id).map(Vec::as_slice).unwrap_or(&[])
+    }
 }
 
 /// Functions with more `let`s than this are split into chunks in debug builds: rustc 1.95
@@ -953,4 +988,355 @@ fn output_declarations(outputs: &[bool]) -> Vec<TokenStream> {
             }
         })
         .collect()
+}
+
+/// The body of an unchunked function whose mirrored pairs ([`crate::lanes`]) are computed as
+/// two-lane operations (`crate::F2`); everything else is emitted as in [`function_body`].
+///
+/// A pair's vector holds its two nodes' values up to a sign per lane (`sigma`), so that a
+/// mirror that differs by negations costs nothing: products multiply the signs, and a sum whose
+/// operands' signs differ between the lanes becomes one multiply-add by a constant ±1 vector
+/// (exact). A scalar reads a lane where it needs one (`to_array()[lane]`, negated by its sign).
+struct LaneEmitter<'a> {
+    arena: &'a Arena,
+    p: &'a Program,
+    lanes: &'a Lanes,
+    consts: &'a HashMap<Id, Ident>,
+    /// Position of each let in `p.lets` (its `t` name).
+    pos: HashMap<Id, usize>,
+    names: HashMap<Id, TokenStream>,
+    /// Emitted pair vectors: name and per-lane sign.
+    vecs: HashMap<usize, (Ident, [bool; 2])>,
+    /// Product pairs whose one use is slot `.1` of pair sum `.0`: emitted inside it as a
+    /// multiply-add when the product enters with the same sign in both lanes.
+    deferred: HashMap<usize, (usize, usize)>,
+    splats: HashMap<Id, Ident>,
+    const_vecs: HashMap<(u64, u64), Ident>,
+    fusion: HashMap<Id, Fusion>,
+    absorbed: std::collections::HashSet<Id>,
+    stmts: Vec<TokenStream>,
+}
+
+impl LaneEmitter<'_> {
+    fn const_value(&self, x: Id) -> Option<f64> {
+        let (b, neg) = strip(self.arena, x);
+        self.arena.as_const(b).map(|c| if neg { -c } else { c })
+    }
+
+    fn const_name(&self, id: Id) -> Result<TokenStream, String> {
+        if self.arena.as_const(id) == Some(0.0) {
+            return Ok(quote!(0.0));
+        }
+        self.consts
+            .get(&id)
+            .map(|k| quote!(#k))
+            .ok_or_else(|| format!("internal: constant {id} has no name"))
+    }
+
+    /// The scalar value of node `id`, emitting a lane read or a deferred negation if needed.
+    fn scalar(&mut self, id: Id) -> Result<TokenStream, String> {
+        if let Some(n) = self.names.get(&id) {
+            return Ok(n.clone());
+        }
+        if self.arena.as_const(id).is_some() {
+            return self.const_name(id);
+        }
+        if let Some(&(k, lane)) = self.lanes.member.get(&id) {
+            let (w, sigma) = self.vecs.get(&k).cloned().ok_or_else(|| {
+                format!("internal: lane {lane} of pair {k} read before it is computed")
+            })?;
+            let x = format_ident!("x{}", id);
+            let l = Literal::usize_unsuffixed(lane);
+            let neg = if sigma[lane] { quote!(-) } else { quote!() };
+            self.stmts.push(quote! { let #x = #neg #w.to_array()[#l]; });
+            self.names.insert(id, quote!(#x));
+            return Ok(quote!(#x));
+        }
+        if let Node::Neg(y) = self.arena.node(id)
+            && let Some(&n) = self.pos.get(&id)
+        {
+            // A negation deferred because its operand lives in a lane.
+            let y = self.scalar(y)?;
+            let t = format_ident!("t{}", n);
+            self.stmts.push(quote! { let #t = -#y; });
+            self.names.insert(id, quote!(#t));
+            return Ok(quote!(#t));
+        }
+        Err(format!("internal: node {id} used before definition"))
+    }
+
+    /// A scalar let (or a fused sum), its operands first.
+    fn emit_scalar(&mut self, id: Id, n: usize) -> Result<(), String> {
+        let mut reads = operands(self.arena, self.p, id);
+        if let Some(f) = self.fusion.get(&id) {
+            reads = operands(self.arena, self.p, f.product);
+            let addend = match self.arena.node(f.addend) {
+                Node::Neg(z) if self.p.folded_neg[f.addend as usize] => z,
+                _ => f.addend,
+            };
+            reads.push(addend);
+        }
+        for r in reads {
+            self.scalar(r)?;
+        }
+        let names = &self.names;
+        let consts = self.consts;
+        let arena = self.arena;
+        let name = |x: Id| -> Result<TokenStream, String> {
+            if arena.as_const(x) == Some(0.0) {
+                return Ok(quote!(0.0));
+            }
+            if let Some(k) = consts.get(&x) {
+                return Ok(quote!(#k));
+            }
+            names
+                .get(&x)
+                .cloned()
+                .ok_or_else(|| format!("internal: node {x} used before definition"))
+        };
+        let rhs = match self.fusion.get(&id) {
+            Some(f) => fma_rhs(arena, self.p, f, &name)?,
+            None => let_rhs(arena, self.p, id, &name)?,
+        };
+        let t = format_ident!("t{}", n);
+        self.stmts.push(quote! { let #t = #rhs; });
+        self.names.insert(id, quote!(#t));
+        Ok(())
+    }
+
+    /// The vector of one operand slot `[left, right]` of a pair, and its per-lane signs.
+    fn operand_vec(&mut self, lo: Id, ro: Id) -> Result<(TokenStream, [bool; 2]), String> {
+        if let (Some(a), Some(b)) = (self.const_value(lo), self.const_value(ro)) {
+            let key = (a.to_bits(), b.to_bits());
+            if let Some(k) = self.const_vecs.get(&key) {
+                return Ok((quote!(#k), [false, false]));
+            }
+            let k = format_ident!("kv{}", self.const_vecs.len());
+            let lane = |x: Id| -> Result<TokenStream, String> {
+                let (b, neg) = strip(self.arena, x);
+                let name = self.const_name(b)?;
+                Ok(if neg { quote!(-#name) } else { name })
+            };
+            let (la, lb) = (lane(lo)?, lane(ro)?);
+            self.stmts
+                .push(quote! { let #k = crate::F2::new([#la, #lb]); });
+            self.const_vecs.insert(key, k.clone());
+            return Ok((quote!(#k), [false, false]));
+        }
+        let (lb, ln) = strip(self.arena, lo);
+        let (rb, rn) = strip(self.arena, ro);
+        if lb == rb {
+            let s = match self.splats.get(&lb) {
+                Some(s) => s.clone(),
+                None => {
+                    let x = self.scalar(lb)?;
+                    let s = format_ident!("b{}", lb);
+                    self.stmts.push(quote! { let #s = crate::F2::splat(#x); });
+                    self.splats.insert(lb, s.clone());
+                    s
+                }
+            };
+            return Ok((quote!(#s), [ln, rn]));
+        }
+        match (self.lanes.member.get(&lb), self.lanes.member.get(&rb)) {
+            (Some(&(k, 0)), Some(&(k2, 1))) if k == k2 => {
+                if !self.lanes.operands.contains_key(&k) {
+                    self.emit_pair(k, false)?; // a leaf pair: packed where first needed
+                }
+                let (w, s) = self
+                    .vecs
+                    .get(&k)
+                    .cloned()
+                    .ok_or_else(|| format!("internal: pair {k} used before it is computed"))?;
+                Ok((quote!(#w), [s[0] ^ ln, s[1] ^ rn]))
+            }
+            _ => Err(format!(
+                "internal: operands {lo}, {ro} of a pair do not mirror"
+            )),
+        }
+    }
+
+    /// Emits pair `k` unless it is already computed (or deferred into its sum, unless `force`).
+    fn emit_pair(&mut self, k: usize, force: bool) -> Result<(), String> {
+        if self.vecs.contains_key(&k) || (!force && self.deferred.contains_key(&k)) {
+            return Ok(());
+        }
+        let [l, r] = self.lanes.pairs[k];
+        let w = format_ident!("w{}", k);
+        let Some(&slots) = self.lanes.operands.get(&k) else {
+            let (x, y) = (self.scalar(l)?, self.scalar(r)?);
+            self.stmts
+                .push(quote! { let #w = crate::F2::new([#x, #y]); });
+            self.vecs.insert(k, (w, [false, false]));
+            return Ok(());
+        };
+        let is_mul = matches!(self.arena.node(l), Node::Mul(..));
+        let folded = if is_mul {
+            None
+        } else {
+            self.deferred
+                .iter()
+                .find(|&(_, &(s, _))| s == k)
+                .map(|(&q, &(_, slot))| (q, slot))
+        };
+        let (rhs, sigma) = if is_mul {
+            let (va, sa) = self.operand_vec(slots[0][0], slots[0][1])?;
+            let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1])?;
+            (quote!(#va * #vb), [sa[0] ^ sb[0], sa[1] ^ sb[1]])
+        } else {
+            // The slot of a deferred product, if its sign agrees in both lanes.
+            let mut fused = None;
+            if let Some((q, slot)) = folded {
+                let [[a, ra]] = [slots[1 - slot]];
+                let (va, sa) = self.operand_vec(a, ra)?;
+                let [[q1, rq1], [q2, rq2]] = self.lanes.operands[&q];
+                let (v1, s1) = self.operand_vec(q1, rq1)?;
+                let (v2, s2) = self.operand_vec(q2, rq2)?;
+                let (_, bn) = strip(self.arena, slots[slot][0]);
+                let (_, rbn) = strip(self.arena, slots[slot][1]);
+                let d = [sa[0] ^ s1[0] ^ s2[0] ^ bn, sa[1] ^ s1[1] ^ s2[1] ^ rbn];
+                if d[0] == d[1] {
+                    let rhs = if d[0] {
+                        quote!(#v1.mul_neg_add(#v2, #va))
+                    } else {
+                        quote!(#v1.mul_add(#v2, #va))
+                    };
+                    fused = Some((rhs, sa));
+                } else {
+                    self.emit_pair(q, true)?;
+                }
+            }
+            match fused {
+                Some(f) => f,
+                None => {
+                    let (va, sa) = self.operand_vec(slots[0][0], slots[0][1])?;
+                    let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1])?;
+                    let d = [sa[0] ^ sb[0], sa[1] ^ sb[1]];
+                    let rhs = match d {
+                        [false, false] => quote!(#va + #vb),
+                        [true, true] => quote!(#va - #vb),
+                        _ => {
+                            let signs = if d[0] {
+                                quote!([-1.0, 1.0])
+                            } else {
+                                quote!([1.0, -1.0])
+                            };
+                            quote!(#vb.mul_add(crate::F2::new(#signs), #va))
+                        }
+                    };
+                    (rhs, sa)
+                }
+            }
+        };
+        self.stmts.push(quote! { let #w = #rhs; });
+        self.vecs.insert(k, (w, sigma));
+        Ok(())
+    }
+}
+
+/// Uses of each base node (negations looked through) by the function's operations and roots.
+fn base_uses(arena: &Arena, p: &Program) -> HashMap<Id, u32> {
+    let mut uses: HashMap<Id, u32> = HashMap::new();
+    for &id in &p.lets {
+        if let Node::Add(a, b) | Node::Mul(a, b) = arena.node(id) {
+            for o in [a, b] {
+                *uses.entry(strip(arena, o).0).or_default() += 1;
+            }
+        }
+    }
+    for &r in &p.roots {
+        *uses.entry(strip(arena, r).0).or_default() += 1;
+    }
+    uses
+}
+
+/// [`function_body`] with the pairs of `lanes` in two-lane vectors (see [`LaneEmitter`]).
+fn lane_body(
+    t: &Traced,
+    spec: &FunctionSpec<'_>,
+    consts: &HashMap<Id, Ident>,
+    lanes: &Lanes,
+) -> Result<TokenStream, String> {
+    let arena = &t.arena;
+    let p = spec.program;
+    let (mut stmts, names) = prologue(t, p);
+    let plan = StorePlan::new(arena, p, spec.outputs, t.nv);
+    let mut fusion = fma_fusion(arena, p);
+    fusion
+        .retain(|sum, f| !lanes.member.contains_key(sum) && !lanes.member.contains_key(&f.product));
+    let absorbed: std::collections::HashSet<Id> = fusion.values().map(|f| f.product).collect();
+    let uses = base_uses(arena, p);
+    let mut deferred: HashMap<usize, (usize, usize)> = HashMap::new();
+    for (k, &[l, _]) in lanes.pairs.iter().enumerate() {
+        if !matches!(arena.node(l), Node::Add(..)) {
+            continue;
+        }
+        let Some(slots) = lanes.operands.get(&k) else {
+            continue;
+        };
+        for (slot, &[lo, ro]) in slots.iter().enumerate() {
+            let (lb, rb) = (strip(arena, lo).0, strip(arena, ro).0);
+            if let Some(&(q, 0)) = lanes.member.get(&lb)
+                && lanes.pairs[q] == [lb, rb]
+                && matches!(arena.node(lb), Node::Mul(..))
+                && uses.get(&lb) == Some(&1)
+                && uses.get(&rb) == Some(&1)
+                && !deferred.contains_key(&q)
+            {
+                deferred.insert(q, (k, slot));
+                break;
+            }
+        }
+    }
+    let pos: HashMap<Id, usize> = p.lets.iter().enumerate().map(|(n, &id)| (id, n)).collect();
+    let mut e = LaneEmitter {
+        arena,
+        p,
+        lanes,
+        consts,
+        pos,
+        names,
+        vecs: HashMap::new(),
+        deferred,
+        splats: HashMap::new(),
+        const_vecs: HashMap::new(),
+        fusion,
+        absorbed,
+        stmts: Vec::new(),
+    };
+    let root_expr = |e: &mut LaneEmitter<'_>, r: Id| -> Result<TokenStream, String> {
+        if let Node::Neg(y) = arena.node(r)
+            && p.folded_neg[r as usize]
+        {
+            let y = e.scalar(y)?;
+            return Ok(quote!(-#y));
+        }
+        e.scalar(r)
+    };
+    stmts.extend(output_declarations(spec.outputs));
+    for &(k, r) in &plan.early {
+        let x = root_expr(&mut e, r)?;
+        e.stmts.push(plan.slots[k].store(&x));
+    }
+    for (n, &id) in p.lets.iter().enumerate() {
+        if let Some(&(k, _)) = lanes.member.get(&id) {
+            e.emit_pair(k, false)?;
+        } else if e.absorbed.contains(&id) {
+            continue; // emitted inside the sum that is its only use
+        } else if let Node::Neg(y) = arena.node(id)
+            && lanes.member.contains_key(&strip(arena, y).0)
+            && plan.after(id).is_empty()
+        {
+            continue; // read through by the pairs; emitted where a scalar needs it
+        } else {
+            e.emit_scalar(id, n)?;
+        }
+        for &(k, r) in plan.after(id) {
+            let x = root_expr(&mut e, r)?;
+            e.stmts.push(plan.slots[k].store(&x));
+        }
+    }
+    stmts.extend(e.stmts);
+    let ret = output_arrays(spec.outputs);
+    Ok(quote! { #(#stmts)* #ret })
 }

@@ -17,6 +17,7 @@ pub mod crba;
 pub mod emit;
 pub mod expr;
 pub mod kinematics;
+pub mod lanes;
 /// The model file (schema, parse, validate) lives in its own crate, `model`; re-exported so that
 /// `codegen::model::Model` keeps working.
 pub use model;
@@ -331,6 +332,11 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
     if share_coriolis {
         programs[1] = programs[6].clone();
     }
+    let var_pairs = lanes::mirrored_variables(model, &traced.vars, traced.floating);
+    let lanes: Vec<lanes::Lanes> = programs
+        .iter()
+        .map(|p| lanes::pair(&traced.arena, p, &var_pairs))
+        .collect();
     let specs: Vec<emit::FunctionSpec<'_>> = FUNCTIONS
         .iter()
         .zip(&programs)
@@ -342,6 +348,7 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
             outputs: OUTPUTS[k],
             takes_v: k == 1 || k >= 3,
             delegate: (k == 1 && share_coriolis).then_some(("mass_coriolis_gravity", 1)),
+            lanes: Some(&lanes[k]),
         })
         .collect();
     let source =

@@ -764,7 +764,10 @@ mod tests {
             }
         }
         assert!(live_span(&a, &p, &p.lets) <= live_span(&a, &p, &before));
-        assert_eq!(p.lets[0], shared, "column 1 first, starting with its shared value");
+        assert_eq!(
+            p.lets[0], shared,
+            "column 1 first, starting with its shared value"
+        );
     }
 
     #[test]

@@ -224,6 +224,11 @@ fn reduced_sin_cos(x: f64) -> (u64, f64, f64) {
     (quadrant, s, c)
 }
 
+/// Two f64 lanes: the generated code computes a pair of mirrored subtrees (Aerobat's wings) in
+/// one register (`codegen::lanes`). Its `mul_add` rounds once exactly where [`fma`] does.
+#[doc(hidden)]
+pub use wide::f64x2 as F2;
+
 /// `a·b + c`, rounded once where the target has fused multiply-add (x86-64-v3, the workspace's
 /// default, and aarch64), else a product and a sum. The generated code folds each product
 /// whose only use is a sum into one of these.
