@@ -1015,6 +1015,10 @@ struct LaneEmitter<'a> {
     fusion: HashMap<Id, Fusion>,
     absorbed: std::collections::HashSet<Id>,
     stmts: Vec<TokenStream>,
+    /// Leaf pairs packed with their right lane negated (chosen to avoid sign vectors).
+    flips: Vec<bool>,
+    /// Sums whose operands' signs differ between the lanes (each costs a sign vector).
+    mixed: usize,
 }
 
 impl LaneEmitter<'_> {
@@ -1105,23 +1109,31 @@ impl LaneEmitter<'_> {
     }
 
     /// The vector of one operand slot `[left, right]` of a pair, and its per-lane signs.
-    fn operand_vec(&mut self, lo: Id, ro: Id) -> Result<(TokenStream, [bool; 2]), String> {
+    /// `want`: the lane signs a constant vector should carry (constants take any signs, so a
+    /// sum with a constant never needs a sign vector); other operands ignore it.
+    fn operand_vec(
+        &mut self,
+        lo: Id,
+        ro: Id,
+        want: [bool; 2],
+    ) -> Result<(TokenStream, [bool; 2]), String> {
         if let (Some(a), Some(b)) = (self.const_value(lo), self.const_value(ro)) {
-            let key = (a.to_bits(), b.to_bits());
+            let signed = |x: f64, flip: bool| if flip { -x } else { x };
+            let key = (signed(a, want[0]).to_bits(), signed(b, want[1]).to_bits());
             if let Some(k) = self.const_vecs.get(&key) {
-                return Ok((quote!(#k), [false, false]));
+                return Ok((quote!(#k), want));
             }
             let k = format_ident!("kv{}", self.const_vecs.len());
-            let lane = |x: Id| -> Result<TokenStream, String> {
+            let lane = |x: Id, flip: bool| -> Result<TokenStream, String> {
                 let (b, neg) = strip(self.arena, x);
                 let name = self.const_name(b)?;
-                Ok(if neg { quote!(-#name) } else { name })
+                Ok(if neg ^ flip { quote!(-#name) } else { name })
             };
-            let (la, lb) = (lane(lo)?, lane(ro)?);
+            let (la, lb) = (lane(lo, want[0])?, lane(ro, want[1])?);
             self.stmts
                 .push(quote! { let #k = crate::F2::new([#la, #lb]); });
             self.const_vecs.insert(key, k.clone());
-            return Ok((quote!(#k), [false, false]));
+            return Ok((quote!(#k), want));
         }
         let (lb, ln) = strip(self.arena, lo);
         let (rb, rn) = strip(self.arena, ro);
@@ -1165,36 +1177,37 @@ impl LaneEmitter<'_> {
         let w = format_ident!("w{}", k);
         let Some(&slots) = self.lanes.operands.get(&k) else {
             let (x, y) = (self.scalar(l)?, self.scalar(r)?);
+            let flip = self.flips.get(k).copied().unwrap_or(false);
+            let y = if flip { quote!(-#y) } else { y };
             self.stmts
                 .push(quote! { let #w = crate::F2::new([#x, #y]); });
-            self.vecs.insert(k, (w, [false, false]));
+            self.vecs.insert(k, (w, [false, flip]));
             return Ok(());
         };
-        let is_mul = matches!(self.arena.node(l), Node::Mul(..));
-        let folded = if is_mul {
-            None
-        } else {
-            self.deferred
-                .iter()
-                .find(|&(_, &(s, _))| s == k)
-                .map(|(&q, &(_, slot))| (q, slot))
-        };
-        let (rhs, sigma) = if is_mul {
-            let (va, sa) = self.operand_vec(slots[0][0], slots[0][1])?;
-            let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1])?;
+        let is_const = |e: &Self, s: [Id; 2]| e.const_value(s[0]).is_some();
+        let none = [false, false];
+        let (rhs, sigma) = if matches!(self.arena.node(l), Node::Mul(..)) {
+            let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], none)?;
+            let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], none)?;
             (quote!(#va * #vb), [sa[0] ^ sb[0], sa[1] ^ sb[1]])
         } else {
-            // The slot of a deferred product, if its sign agrees in both lanes.
+            let folded = self
+                .deferred
+                .iter()
+                .find(|&(_, &(s, _))| s == k)
+                .map(|(&q, &(_, slot))| (q, slot));
             let mut fused = None;
             if let Some((q, slot)) = folded {
-                let [[a, ra]] = [slots[1 - slot]];
-                let (va, sa) = self.operand_vec(a, ra)?;
+                // b = ±(q₁ q₂): one multiply-add when b enters with the same sign in both lanes.
                 let [[q1, rq1], [q2, rq2]] = self.lanes.operands[&q];
-                let (v1, s1) = self.operand_vec(q1, rq1)?;
-                let (v2, s2) = self.operand_vec(q2, rq2)?;
+                let (v1, s1) = self.operand_vec(q1, rq1, none)?;
+                let (v2, s2) = self.operand_vec(q2, rq2, none)?;
                 let (_, bn) = strip(self.arena, slots[slot][0]);
                 let (_, rbn) = strip(self.arena, slots[slot][1]);
-                let d = [sa[0] ^ s1[0] ^ s2[0] ^ bn, sa[1] ^ s1[1] ^ s2[1] ^ rbn];
+                let sq = [s1[0] ^ s2[0] ^ bn, s1[1] ^ s2[1] ^ rbn];
+                let [a, ra] = slots[1 - slot];
+                let (va, sa) = self.operand_vec(a, ra, sq)?;
+                let d = [sa[0] ^ sq[0], sa[1] ^ sq[1]];
                 if d[0] == d[1] {
                     let rhs = if d[0] {
                         quote!(#v1.mul_neg_add(#v2, #va))
@@ -1209,13 +1222,22 @@ impl LaneEmitter<'_> {
             match fused {
                 Some(f) => f,
                 None => {
-                    let (va, sa) = self.operand_vec(slots[0][0], slots[0][1])?;
-                    let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1])?;
+                    // A constant takes the other operand's signs.
+                    let (va, sa, vb, sb) = if is_const(self, slots[0]) {
+                        let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], none)?;
+                        let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], sb)?;
+                        (va, sa, vb, sb)
+                    } else {
+                        let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], none)?;
+                        let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], sa)?;
+                        (va, sa, vb, sb)
+                    };
                     let d = [sa[0] ^ sb[0], sa[1] ^ sb[1]];
                     let rhs = match d {
                         [false, false] => quote!(#va + #vb),
                         [true, true] => quote!(#va - #vb),
                         _ => {
+                            self.mixed += 1;
                             let signs = if d[0] {
                                 quote!([-1.0, 1.0])
                             } else {
@@ -1251,15 +1273,55 @@ fn base_uses(arena: &Arena, p: &Program) -> HashMap<Id, u32> {
 }
 
 /// [`function_body`] with the pairs of `lanes` in two-lane vectors (see [`LaneEmitter`]).
+///
+/// Which leaf pairs to pack with a negated right lane is chosen greedily, one flip at a time,
+/// to minimise the sums that need a sign vector (a flip costs one negation; a sign vector one
+/// multiply-add that a product could otherwise have been folded into).
 fn lane_body(
     t: &Traced,
     spec: &FunctionSpec<'_>,
     consts: &HashMap<Id, Ident>,
     lanes: &Lanes,
 ) -> Result<TokenStream, String> {
+    let leaves: Vec<usize> = (0..lanes.pairs.len())
+        .filter(|k| !lanes.operands.contains_key(k))
+        .collect();
+    let mut flips = vec![false; lanes.pairs.len()];
+    let (mut stmts, mut best) = lane_statements(t, spec, consts, lanes, &flips)?;
+    for _round in 0..3 {
+        let mut improved = false;
+        for &k in &leaves {
+            flips[k] = !flips[k];
+            let (s, mixed) = lane_statements(t, spec, consts, lanes, &flips)?;
+            if mixed < best {
+                (stmts, best, improved) = (s, mixed, true);
+            } else {
+                flips[k] = !flips[k];
+            }
+        }
+        if !improved || best == 0 {
+            break;
+        }
+    }
+    let (mut body, _) = prologue(t, spec.program);
+    body.extend(output_declarations(spec.outputs));
+    body.extend(stmts);
+    let ret = output_arrays(spec.outputs);
+    Ok(quote! { #(#body)* #ret })
+}
+
+/// The statements of [`lane_body`] after the prologue and the output declarations, for one
+/// choice of leaf flips, and the number of sums that needed a sign vector.
+fn lane_statements(
+    t: &Traced,
+    spec: &FunctionSpec<'_>,
+    consts: &HashMap<Id, Ident>,
+    lanes: &Lanes,
+    flips: &[bool],
+) -> Result<(Vec<TokenStream>, usize), String> {
     let arena = &t.arena;
     let p = spec.program;
-    let (mut stmts, names) = prologue(t, p);
+    let (_, names) = prologue(t, p);
     let plan = StorePlan::new(arena, p, spec.outputs, t.nv);
     let mut fusion = fma_fusion(arena, p);
     fusion
@@ -1303,6 +1365,8 @@ fn lane_body(
         fusion,
         absorbed,
         stmts: Vec::new(),
+        flips: flips.to_vec(),
+        mixed: 0,
     };
     let root_expr = |e: &mut LaneEmitter<'_>, r: Id| -> Result<TokenStream, String> {
         if let Node::Neg(y) = arena.node(r)
@@ -1313,7 +1377,6 @@ fn lane_body(
         }
         e.scalar(r)
     };
-    stmts.extend(output_declarations(spec.outputs));
     for &(k, r) in &plan.early {
         let x = root_expr(&mut e, r)?;
         e.stmts.push(plan.slots[k].store(&x));
@@ -1336,7 +1399,5 @@ fn lane_body(
             e.stmts.push(plan.slots[k].store(&x));
         }
     }
-    stmts.extend(e.stmts);
-    let ret = output_arrays(spec.outputs);
-    Ok(quote! { #(#stmts)* #ret })
+    Ok((e.stmts, e.mixed))
 }
