@@ -252,6 +252,17 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         )
         .map_err(Error::Check)?;
     }
+    if try_alternatives {
+        alt_traced.gravity.clone_from(&alt.gravity_from_mass);
+        check::agree(
+            &model.name,
+            &alt_traced,
+            &traced,
+            check::CROSS_CHECK_STATES,
+            CHECK_SEED,
+        )
+        .map_err(Error::Check)?;
+    }
     drop(alt_traced);
     drop(root_traced);
     let cross_check = if model_as_written.bodies.len() <= CROSS_CHECK_MAX_BODIES {
@@ -290,6 +301,7 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         vec![
             cat(&[&m, &c, &traced.gravity]),
             cat(&[&m, &c, &alt.gravity]),
+            cat(&[&m, &c, &alt.gravity_from_mass]),
         ],
         vec![
             cat(&[&traced.momentum, &traced.observer_vector]),

@@ -112,6 +112,17 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let (_, _, b4) = vectors(
         a, floating, &rot, &gp_shared, &xp_root, &cv_root, total_mass, g,
     );
+    // G_j = g γ · (Ic S_j)_linear, the ṗ_z row of M times g (see [`Alternative`]).
+    let gravity_from_mass: Vec<Id> = (0..nv)
+        .map(|j| {
+            let y = if floating {
+                mass[5][j]
+            } else {
+                g_cols[j].bottom[2]
+            };
+            a.scale(g, y)
+        })
+        .collect();
     let alt = Alternative {
         gravity: g2,
         observer_vector: x2,
@@ -119,6 +130,7 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
         momentum_root,
         observer_vector_root: x3,
         bias_root: [b3, b4],
+        gravity_from_mass,
     };
     let t = Traced {
         arena: sym.arena,
@@ -154,6 +166,11 @@ pub struct Alternative {
     /// C v + G by the root-frame RNEA ([`rnea::bias`]), with the G of [`rnea::gravity_local`]
     /// and of [`rnea::gravity`].
     pub bias_root: [Vec<Id>; 2],
+    /// G from M's ṗ_z row: `G_j = g e3 · M_ṗj` (the fixed base's `g e3 · (Ic S_j)_linear`).
+    /// A column's gravity force is `S_jᵀ (g (m c)_b × γ, g m_b γ) = g γ · (m_b b_j − (m c)_b ×
+    /// a_j)`, the linear part of `Ic_b S_j` (M's column) seen along γ = R_Bᵀ e3: nearly free
+    /// where M is formed too (the fused `mass_coriolis_gravity`).
+    pub gravity_from_mass: Vec<Id>,
 }
 
 /// G, Cᵀv − G and C v + G of the true velocities from the primed G', C'_§4ᵀv' + Ω p' and C'v'.
