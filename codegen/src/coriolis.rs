@@ -55,7 +55,24 @@
 //! ```
 //!
 //! for S_j = (a_j, b_j). Per column this is a fixed number of spatial products, and per pair
-//! one pairing: O(N · depth) ≤ O(N²) in all. The frame is the root frame of
+//! one pairing: O(N · depth) ≤ O(N²) in all.
+//!
+//! # A leaf's last column
+//!
+//! When b = b(j) is a leaf and j its last joint, the subtree is one rigid body moving with its
+//! own velocity V_b, and `Ṡ_j = V_b × S_j` (`S_j × S_j = 0`). For a rigid body
+//! `I (V × S) = V ×* (I S) − İ S` with `İ = V ×* I − I V×`, and `İ = B + Bᵀ` as 6×6 matrices
+//! (the off-diagonal blocks of both are ±S(p), and `Q + Qᵀ = İ_O` by
+//! `S(x) S(y) = y xᵀ − (x·y) 1`; a merge's κ S(ω) is skew), while `Bᵀ S_j = (H_j, 0)`. Hence
+//!
+//! ```text
+//! F_j = V_b ×* (I_b S_j) − (H_j, 0)
+//! ```
+//!
+//! one force cross product with M's column `I_b S_j`, where the general form needs Ṡ_j, a
+//! spatial inertia product and Qc ω_j (Aerobat's fused M + C + G: 2,430 → 2,298 operations).
+//! A column whose Ṡ_j vanishes outright (a fixed base's first joint) keeps the general form,
+//! which then costs nothing. The frame is the root frame of
 //! [`crate::kinematics`] with primed velocities; [`crate::recursive`] turns the result into
 //! the C of the true velocities.
 
@@ -139,22 +156,36 @@ pub fn coriolis_matrix(
     for j in 0..nv {
         let b = k.col_body[j];
         let s = k.col[j];
-        // F_j = Ic Ṡ_j + (Qc ω_j, ω_j × Pc).
-        let isd = sp::inertia_mul(a, &ic[b], k.col_dot[j]);
-        let qw = sp::mv(a, &qc[b], s.top);
-        let wp = sp::cross(a, s.top, pc[b]);
-        let fj = Sv {
-            top: sp::add3(a, isd.top, qw),
-            bottom: sp::add3(a, isd.bottom, wp),
+        // H_j = Qcᵀ a_j + Pc × b_j.
+        let qta = sp::mtv(a, &qc[b], s.top);
+        let pxb = sp::cross(a, pc[b], s.bottom);
+        let hj = sp::add3(a, qta, pxb);
+        let rigid = k.children[b].is_empty()
+            && model.bodies[b].parent.is_some()
+            && k.support[b].last() == Some(&j)
+            && k.col_dot[j] != Sv::ZERO;
+        let fj = if rigid {
+            // F_j = V_b ×* G_j − (H_j, 0) (module docs: a leaf's last column).
+            let vg = sp::cross_force(a, k.vel[b], g[j]);
+            Sv {
+                top: sp::sub3(a, vg.top, hj),
+                bottom: vg.bottom,
+            }
+        } else {
+            // F_j = Ic Ṡ_j + (Qc ω_j, ω_j × Pc).
+            let isd = sp::inertia_mul(a, &ic[b], k.col_dot[j]);
+            let qw = sp::mv(a, &qc[b], s.top);
+            let wp = sp::cross(a, s.top, pc[b]);
+            Sv {
+                top: sp::add3(a, isd.top, qw),
+                bottom: sp::add3(a, isd.bottom, wp),
+            }
         };
         let anc = k.ancestors(j);
         for &i in anc {
             cm[i][j] = sp::sdot(a, k.col[i], fj);
         }
-        // H_j = Qcᵀ a_j + Pc × b_j; C_ji = Ṡ_i · G_j + ω_i · H_j for strict ancestors i.
-        let qta = sp::mtv(a, &qc[b], s.top);
-        let pxb = sp::cross(a, pc[b], s.bottom);
-        let hj = sp::add3(a, qta, pxb);
+        // C_ji = Ṡ_i · G_j + ω_i · H_j for strict ancestors i.
         for &i in &anc[..anc.len() - 1] {
             let x = sp::sdot(a, k.col_dot[i], g[j]);
             let y = sp::dot3(a, k.col[i].top, hj);
