@@ -92,6 +92,53 @@ impl Arena {
         id
     }
 
+    /// Copies the nodes that `roots` depend on in `from` into this arena, node for node (no
+    /// folding, so the structure and its operation count are kept), and returns the roots' ids
+    /// here. `from` must declare the same variables, as a clone of this arena does: the
+    /// generator optimizes each function in such a clone, so that no function's rewrite sees
+    /// nodes another function's rewrite left behind (see [`crate::generate`]).
+    pub fn import(&mut self, from: &Arena, roots: &[Id]) -> Vec<Id> {
+        let n = from.len();
+        let mut need = vec![false; n];
+        let mut stack = roots.to_vec();
+        while let Some(x) = stack.pop() {
+            if std::mem::replace(&mut need[x as usize], true) {
+                continue;
+            }
+            match from.node(x) {
+                Node::Add(a, b) | Node::Mul(a, b) => stack.extend([a, b]),
+                Node::Neg(a) => stack.push(a),
+                _ => {}
+            }
+        }
+        let mut map: Vec<Id> = vec![ZERO; n];
+        let ordered = |x: Id, y: Id| if x <= y { (x, y) } else { (y, x) };
+        for id in 0..n {
+            if !need[id] {
+                continue;
+            }
+            let node = match from.node(id as Id) {
+                Node::Add(a, b) => {
+                    let (x, y) = ordered(map[a as usize], map[b as usize]);
+                    Node::Add(x, y)
+                }
+                // A numeric factor stays first (see `Arena::mul`).
+                Node::Mul(a, b) if from.as_const(a).is_some() => {
+                    Node::Mul(map[a as usize], map[b as usize])
+                }
+                Node::Mul(a, b) => {
+                    let (x, y) = ordered(map[a as usize], map[b as usize]);
+                    Node::Mul(x, y)
+                }
+                Node::Neg(a) => Node::Neg(map[a as usize]),
+                // Constants, variables and their sin/cos mean the same in both arenas.
+                leaf => leaf,
+            };
+            map[id] = self.intern(node);
+        }
+        roots.iter().map(|&r| map[r as usize]).collect()
+    }
+
     /// A new input variable.
     pub fn new_var(&mut self, name: &str) -> Id {
         let k = self.var_names.len() as u32;

@@ -317,25 +317,40 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         &[VARIANT_LARGE]
     };
     let mut programs: Vec<optimize::Program> = Vec::with_capacity(candidates.len());
+    // Each candidate is optimized in its own copy of the traced arena, so that its rewrite
+    // does not depend on the nodes other functions' rewrites created (they shift the ids that
+    // break the factoring's ties); the winner is copied back node for node.
+    let traced_arena = traced.arena.clone();
     for (k, cands) in candidates.iter().enumerate() {
         if k == 1 && share_coriolis {
             // Placeholder, replaced by the fused program below (never emitted).
             programs.push(optimize::schedule(&traced.arena, &[]));
             continue;
         }
-        let mut best: Option<optimize::Program> = None;
+        let mut best: Option<(expr::Arena, optimize::Program)> = None;
         let n = if try_alternatives { cands.len() } else { 1 };
         for r in &cands[..n] {
-            let p = optimize::optimize_with(&mut traced.arena, r, CHECK_SEED, variants)
+            let mut arena = traced_arena.clone();
+            let p = optimize::optimize_with(&mut arena, r, CHECK_SEED, variants)
                 .map_err(Error::Emit)?;
             if best
                 .as_ref()
-                .is_none_or(|b| p.counts.total() < b.counts.total())
+                .is_none_or(|b| p.counts.total() < b.1.counts.total())
             {
-                best = Some(p);
+                best = Some((arena, p));
             }
         }
-        programs.extend(best);
+        if let Some((arena, p)) = best {
+            let roots = traced.arena.import(&arena, &p.roots);
+            let program = optimize::schedule(&traced.arena, &roots);
+            if program.counts != p.counts {
+                return Err(Error::Emit(format!(
+                    "codegen internal error: {} changed its operation count when copied back",
+                    FUNCTIONS[k].0
+                )));
+            }
+            programs.push(program);
+        }
     }
     if share_coriolis {
         programs[1] = programs[6].clone();
