@@ -72,7 +72,15 @@
 //! one force cross product with M's column `I_b S_j`, where the general form needs Ṡ_j, a
 //! spatial inertia product and Qc ω_j (Aerobat's fused M + C + G: 2,430 → 2,298 operations).
 //! A column whose Ṡ_j vanishes outright (a fixed base's first joint) keeps the general form,
-//! which then costs nothing. The frame is the root frame of
+//! which then costs nothing.
+//!
+//! # Constant entries of M
+//!
+//! Where M'_ij between two joint columns is a number (a leaf's last column against itself, and
+//! whatever else folds in [`crate::crba::leaf_blocks`]), `Ṁ = C + Cᵀ` gives `C_ji = −C_ij`
+//! and `C_jj = 0` outright (Aerobat's wing inertias make `M_ef` vanish too; fused M + C + G
+//! 2,295 → 2,238 operations with the leaf blocks). The ṗ columns are left out: there C is not
+//! C'. The frame is the root frame of
 //! [`crate::kinematics`] with primed velocities; [`crate::recursive`] turns the result into
 //! the C of the true velocities.
 
@@ -137,7 +145,19 @@ pub fn coriolis_matrix(
     ic: &[Inertia],
     g: &[Sv],
     terms: &[(M3, V3)],
+    mass: &[Vec<Id>],
 ) -> Vec<Vec<Id>> {
+    let base = k.col.len() - model.nj();
+    // Ṁ = C + Cᵀ: where M'_ij between two joint columns is a number, C_ji = −C_ij (and
+    // C_jj = 0). Base columns are left out: C's ṗ columns are not those of C'.
+    let constant: Vec<Vec<bool>> = (0..k.col.len())
+        .map(|i| {
+            (0..k.col.len())
+                .map(|j| i >= base && j >= base && a.as_const(mass[i][j]).is_some())
+                .collect()
+        })
+        .collect();
+    let fixed = |i: usize, j: usize| constant[i][j];
     let nb = model.bodies.len();
     let nv = k.col.len();
     let mut qc: Vec<M3> = terms.iter().map(|t| t.0).collect();
@@ -183,13 +203,21 @@ pub fn coriolis_matrix(
         };
         let anc = k.ancestors(j);
         for &i in anc {
-            cm[i][j] = sp::sdot(a, k.col[i], fj);
+            cm[i][j] = if i == j && fixed(i, j) {
+                ZERO
+            } else {
+                sp::sdot(a, k.col[i], fj)
+            };
         }
         // C_ji = Ṡ_i · G_j + ω_i · H_j for strict ancestors i.
         for &i in &anc[..anc.len() - 1] {
-            let x = sp::sdot(a, k.col_dot[i], g[j]);
-            let y = sp::dot3(a, k.col[i].top, hj);
-            cm[j][i] = a.add(x, y);
+            cm[j][i] = if fixed(i, j) {
+                a.neg(cm[i][j])
+            } else {
+                let x = sp::sdot(a, k.col_dot[i], g[j]);
+                let y = sp::dot3(a, k.col[i].top, hj);
+                a.add(x, y)
+            };
         }
     }
     cm

@@ -6,10 +6,15 @@
 //! once per column (also used by [`crate::coriolis`]); each entry is one pairing with an
 //! ancestor column, so M costs O(N · depth) ≤ O(N²) operations, against O(N³) for the
 //! per-body sums of observer/doc/DESIGN.md §4.
+//!
+//! The entries between two columns of one leaf body are formed again in that body's own frame
+//! ([`leaf_blocks`]), where its inertia and its last column are numbers: the last column's
+//! diagonal entry folds to a constant (and with it C's, see [`crate::coriolis`]), the others
+//! cost a few products of the later joints' sines and cosines.
 
 use crate::expr::{Arena, Id, ZERO};
-use crate::kinematics::{BodyFrames, Kinematics};
-use crate::model::Model;
+use crate::kinematics::{self, BodyFrames, Kinematics};
+use crate::model::{JointKind, Model};
 use crate::spatial::{self as sp, Inertia, M3, Sv};
 
 /// The inertia of one body in the root frame.
@@ -97,4 +102,45 @@ pub fn mass_matrix(a: &mut Arena, k: &Kinematics, g: &[Sv]) -> Vec<Vec<Id>> {
         }
     }
     m
+}
+
+/// Replaces M' entries between two columns of the same leaf body by their values formed in
+/// that body's own frame, where its inertia and its last column are constants: the last
+/// column's diagonal entry folds to a number, and the others need only the later joints'
+/// rotations. A constant entry also fixes C there (see [`crate::coriolis::coriolis_matrix`]).
+pub fn leaf_blocks(model: &Model, a: &mut Arena, theta: &[Id], k: &Kinematics, m: &mut [Vec<Id>]) {
+    let base = k.col.len() - model.nj();
+    for (f, body) in model.bodies.iter().enumerate() {
+        if body.parent.is_none() || !k.children[f].is_empty() {
+            continue;
+        }
+        // Each joint's column carried through the later joints into the body frame (all of a
+        // body's joints act at its frame's origin).
+        let mut cols: Vec<Sv> = Vec::with_capacity(body.joints.len());
+        for (i, jt) in body.joints.iter().enumerate() {
+            let mut s = kinematics::local_column(a, jt);
+            for later in &body.joints[i + 1..] {
+                let e = match later.kind {
+                    JointKind::Revolute => {
+                        let q = theta[later.coordinate];
+                        let (sn, cs) = (a.sin(q), a.cos(q));
+                        sp::rot(a, later.axis, sn, cs)
+                    }
+                    JointKind::Prismatic => sp::identity(),
+                };
+                s = kinematics::motion_through_joint(a, theta, later, &e, s);
+            }
+            cols.push(s);
+        }
+        for j in 0..cols.len() {
+            let is = kinematics::inertia_mul_local(a, body, cols[j]);
+            for i in 0..=j {
+                let x = sp::sdot(a, cols[i], is);
+                let ci = base + body.joints[i].coordinate;
+                let cj = base + body.joints[j].coordinate;
+                m[ci][cj] = x;
+                m[cj][ci] = x;
+            }
+        }
+    }
 }

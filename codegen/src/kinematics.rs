@@ -381,8 +381,9 @@ impl LocalKinematics {
     }
 }
 
-/// A motion vector of the frame before a joint in the frame after it.
-fn motion_through_joint(a: &mut Arena, theta: &[Id], jt: &model::Joint, e: &M3, m: Sv) -> Sv {
+/// A motion vector of the frame before a joint in the frame after it (`e` is the joint's
+/// elementary rotation, the identity for a prismatic joint).
+pub fn motion_through_joint(a: &mut Arena, theta: &[Id], jt: &model::Joint, e: &M3, m: Sv) -> Sv {
     match jt.kind {
         JointKind::Revolute => Sv {
             top: sp::mtv(a, e, m.top),

@@ -45,8 +45,9 @@ pub fn trace(model_as_written: &Model) -> (Traced, Alternative) {
     let ic = crba::composite(model, a, &kin, &own);
     let g_cols = crba::column_forces(a, &kin, &ic);
     let mut mp = crba::mass_matrix(a, &kin, &g_cols);
+    crba::leaf_blocks(model, a, &sym.theta, &kin, &mut mp);
     let terms = coriolis::body_terms(model, a, &kin, &bf, &bi, &merged.spread);
-    let mut cp = coriolis::coriolis_matrix(model, a, &kin, &ic, &g_cols, &terms);
+    let mut cp = coriolis::coriolis_matrix(model, a, &kin, &ic, &g_cols, &terms, &mp);
     // Gravity direction in root axes: γ = R_Bᵀ e3 (the third row of R_B).
     let gamma = if floating {
         [rot[2][0], rot[2][1], rot[2][2]]
