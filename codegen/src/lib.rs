@@ -312,7 +312,7 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
     let share_coriolis = model.bodies.len() >= SHARED_CORIOLIS_MIN_BODIES;
     // Large models try one factoring variant only (the optimizer's time is most of theirs).
     let variants: &[u8] = if try_alternatives {
-        &[0, 2]
+        &[0, 2, optimize::REUSE_EVERY_PASS]
     } else {
         &[VARIANT_LARGE]
     };

@@ -604,7 +604,13 @@ pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, S
     optimize_with(arena, roots, seed, &[0, 2])
 }
 
-/// [`optimize`] with a chosen list of factoring variants (`split` values of [`rewrite`]).
+/// Added to a `split` value of [`rewrite`] in [`optimize_with`]'s variants: every pass, not
+/// only the last, reuses pairs the function already computes (Aerobat's fused
+/// `mass_coriolis_gravity`: 2,238 → 2,236 operations).
+pub const REUSE_EVERY_PASS: u8 = 4;
+
+/// [`optimize`] with a chosen list of factoring variants (`split` values of [`rewrite`],
+/// optionally plus [`REUSE_EVERY_PASS`]).
 pub fn optimize_with(
     arena: &mut Arena,
     roots: &[Id],
@@ -613,32 +619,44 @@ pub fn optimize_with(
 ) -> Result<Program, String> {
     let mut best = schedule(arena, roots);
     let mut best_roots = roots.to_vec();
-    let mut best_split = 0;
+    let mut best_arena: Option<Arena> = None;
     // Variant 1 (split numeric multiples only) never beat both others on the shipped models.
+    // Each variant rewrites its own copy of the arena: the nodes another variant created would
+    // shift the ids that break the factoring's ties.
     for &split in variants {
+        let mut a = arena.clone();
         let mut cur = roots.to_vec();
         let mut cur_ops = usize::MAX;
+        let mut found: Option<(Program, Vec<Id>)> = None;
+        let (split, every) = (split % REUSE_EVERY_PASS, split >= REUSE_EVERY_PASS);
         for _ in 0..MAX_PASSES {
-            let next = rewrite(arena, &cur, split, false);
-            let p = schedule(arena, &next);
+            let next = rewrite(&mut a, &cur, split, every);
+            let p = schedule(&a, &next);
             if p.counts.total() >= cur_ops {
                 break;
             }
             cur_ops = p.counts.total();
             cur = next;
-            if p.counts.total() < best.counts.total() {
-                best = p;
-                best_roots.clone_from(&cur);
-                best_split = split;
-            }
+            found = Some((p, cur.clone()));
+        }
+        let Some((mut p, mut r)) = found else {
+            continue;
+        };
+        // One last pass that also reuses pairs the function already computes.
+        let next = rewrite(&mut a, &r, split, true);
+        let q = schedule(&a, &next);
+        if q.counts.total() < p.counts.total() {
+            p = q;
+            r = next;
+        }
+        if p.counts.total() < best.counts.total() {
+            best = p;
+            best_roots = r;
+            best_arena = Some(a);
         }
     }
-    // One last pass that also reuses pairs the function already computes.
-    let next = rewrite(arena, &best_roots, best_split, true);
-    let p = schedule(arena, &next);
-    if p.counts.total() < best.counts.total() {
-        best = p;
-        best_roots = next;
+    if let Some(a) = best_arena {
+        *arena = a;
     }
     verify(arena, roots, &best_roots, 2, seed)?;
     Ok(best)
