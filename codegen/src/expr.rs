@@ -460,6 +460,30 @@ mod tests {
     }
 
     #[test]
+    fn import_keeps_structure_and_values() {
+        let mut a = Arena::new();
+        let x = a.new_var("x");
+        let y = a.new_var("y");
+        let xy = a.mul(x, y);
+        let mut b = a.clone();
+        // Nodes the copy grows, some of them also made in `a` meanwhile (in another order).
+        let s = b.add(xy, y);
+        let t = b.scale(2.5, s);
+        let u = b.neg(t);
+        let w = b.mul(u, x);
+        let _ = a.scale(2.5, y);
+        let s_a = a.add(xy, y);
+        let r = a.import(&b, &[w, s]);
+        assert_eq!(r[1], s_a, "an existing node is found, not copied");
+        let pa = crate::optimize::schedule(&a, &r);
+        let pb = crate::optimize::schedule(&b, &[w, s]);
+        assert_eq!(pa.counts, pb.counts);
+        let (va, vb) = (a.eval(&[0.3, -1.7]), b.eval(&[0.3, -1.7]));
+        assert_eq!(va[r[0] as usize], vb[w as usize]);
+        assert_eq!(va[r[1] as usize], vb[s as usize]);
+    }
+
+    #[test]
     fn derivative_of_product() {
         let mut a = Arena::new();
         let t = a.new_var("t");

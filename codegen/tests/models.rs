@@ -97,3 +97,19 @@ fn generation_is_byte_reproducible() {
     assert_eq!(ja, jb);
     assert!(!ja.contains("_ms"), "no timings in the report");
 }
+
+/// Issue #10's target for Aerobat's fused M + C + G, and the leaf identities behind it: the
+/// wings' last columns give constant M diagonal entries, so C's vanish outright.
+#[test]
+fn aerobat_fused_mass_coriolis_gravity_meets_its_operation_target() {
+    let g = codegen::generate_file(&models_dir().join("aerobat.json")).expect("generates");
+    let fused = g.report.ops_mcg_fused;
+    assert!(fused <= 2_400, "fused M + C + G: {fused} operations");
+    let m = codegen::model::load(&models_dir().join("aerobat.json")).expect("loads");
+    let (t, _) = codegen::recursive::trace(&m);
+    // Coordinates f_L, f_R (the wings' last joints) are velocities 9 and 13.
+    for j in [9, 13] {
+        assert!(t.arena.as_const(t.mass[j][j]).is_some(), "M[{j}][{j}]");
+        assert_eq!(t.coriolis[j][j], codegen::expr::ZERO, "C[{j}][{j}]");
+    }
+}
