@@ -253,6 +253,17 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         )
         .map_err(Error::Check)?;
     }
+    if try_alternatives {
+        alt_traced.gravity.clone_from(&alt.gravity_from_mass);
+        check::agree(
+            &model.name,
+            &alt_traced,
+            &traced,
+            check::CROSS_CHECK_STATES,
+            CHECK_SEED,
+        )
+        .map_err(Error::Check)?;
+    }
     drop(alt_traced);
     drop(root_traced);
     let cross_check = if model_as_written.bodies.len() <= CROSS_CHECK_MAX_BODIES {
@@ -291,6 +302,7 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         vec![
             cat(&[&m, &c, &traced.gravity]),
             cat(&[&m, &c, &alt.gravity]),
+            cat(&[&m, &c, &alt.gravity_from_mass]),
         ],
         vec![
             cat(&[&traced.momentum, &traced.observer_vector]),
@@ -301,30 +313,45 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
     let share_coriolis = model.bodies.len() >= SHARED_CORIOLIS_MIN_BODIES;
     // Large models try one factoring variant only (the optimizer's time is most of theirs).
     let variants: &[u8] = if try_alternatives {
-        &[0, 2]
+        &[0, 2, optimize::REUSE_EVERY_PASS]
     } else {
         &[VARIANT_LARGE]
     };
     let mut programs: Vec<optimize::Program> = Vec::with_capacity(candidates.len());
+    // Each candidate is optimized in its own copy of the traced arena, so that its rewrite
+    // does not depend on the nodes other functions' rewrites created (they shift the ids that
+    // break the factoring's ties); the winner is copied back node for node.
+    let traced_arena = traced.arena.clone();
     for (k, cands) in candidates.iter().enumerate() {
         if k == 1 && share_coriolis {
             // Placeholder, replaced by the fused program below (never emitted).
             programs.push(optimize::schedule(&traced.arena, &[]));
             continue;
         }
-        let mut best: Option<optimize::Program> = None;
+        let mut best: Option<(expr::Arena, optimize::Program)> = None;
         let n = if try_alternatives { cands.len() } else { 1 };
         for r in &cands[..n] {
-            let p = optimize::optimize_with(&mut traced.arena, r, CHECK_SEED, variants)
+            let mut arena = traced_arena.clone();
+            let p = optimize::optimize_with(&mut arena, r, CHECK_SEED, variants)
                 .map_err(Error::Emit)?;
             if best
                 .as_ref()
-                .is_none_or(|b| p.counts.total() < b.counts.total())
+                .is_none_or(|b| p.counts.total() < b.1.counts.total())
             {
-                best = Some(p);
+                best = Some((arena, p));
             }
         }
-        programs.extend(best);
+        if let Some((arena, p)) = best {
+            let roots = traced.arena.import(&arena, &p.roots);
+            let program = optimize::schedule(&traced.arena, &roots);
+            if program.counts != p.counts {
+                return Err(Error::Emit(format!(
+                    "codegen internal error: {} changed its operation count when copied back",
+                    FUNCTIONS[k].0
+                )));
+            }
+            programs.push(program);
+        }
     }
     for (p, outputs) in programs.iter_mut().zip(OUTPUTS) {
         optimize::order_by_columns(&traced.arena, p, outputs, traced.nv);
