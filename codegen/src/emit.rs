@@ -3,7 +3,7 @@
 //!
 //! The emitted text is meant to be `include!`d inside a `mod` of the
 //! `generated` crate (so it has no inner attributes) and refers to
-//! `crate::{nalgebra, Dynamics, FloatingConfig, FixedConfig, ModelEntry, sin_cos, sin_cos_n, fma}`
+//! `crate::{nalgebra, Dynamics, FloatingConfig, FixedConfig, ModelEntry, sin_cos, sin_cos_n, fma, F2}`
 //! and the crate's slice helpers.
 
 use crate::expr::{Arena, Id, Node};
@@ -217,6 +217,23 @@ impl StorePlan {
 
     fn after(&self, id: Id) -> &[(usize, Id)] {
         self.stores_after.get(&id).map(Vec::as_slice).unwrap_or(&[])
+    }
+}
+
+/// Mirrored coordinates up to which every choice of parities is tried ([`lane_body`]).
+pub const MAX_PARITY_SEARCH: usize = 8;
+
+impl FunctionSpec<'_> {
+    /// Pairs computed in two lanes in the unchunked (release) function.
+    pub fn emitted_pairs(&self) -> usize {
+        match self.lanes {
+            Some(l)
+                if self.delegate.is_none() && self.program.lets.len() <= RELEASE_CHUNK_LIMIT =>
+            {
+                l.pairs.len()
+            }
+            _ => 0,
+        }
     }
 }
 
@@ -791,12 +808,17 @@ pub fn emit_module(
         t.nj,
         t.nv
     ));
-    header.push_str("// Operation counts per function (adds, muls, negs, sin_cos):\n");
+    header.push_str("// Operation counts per function (adds, muls, negs, sin_cos; pairs of nodes in two SIMD lanes):\n");
     for f in functions {
         let c = f.program.counts;
         header.push_str(&format!(
-            "//   {:<26} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos\n",
-            f.name, c.adds, c.muls, c.negs, c.trig
+            "//   {:<26} {:>6} adds {:>6} muls {:>4} negs {:>3} sin_cos {:>5} lane pairs\n",
+            f.name,
+            c.adds,
+            c.muls,
+            c.negs,
+            c.trig,
+            f.emitted_pairs()
         ));
     }
     header.push('\n');
@@ -1115,9 +1137,12 @@ impl LaneEmitter<'_> {
         &mut self,
         lo: Id,
         ro: Id,
-        want: [bool; 2],
+        want: Option<[bool; 2]>,
     ) -> Result<(TokenStream, [bool; 2]), String> {
         if let (Some(a), Some(b)) = (self.const_value(lo), self.const_value(ro)) {
+            // By default the sign difference of a mirror's constants (a y coordinate, say)
+            // is carried as a lane sign, like the negations of the other operands.
+            let want = want.unwrap_or([false, (a < 0.0) != (b < 0.0)]);
             let signed = |x: f64, flip: bool| if flip { -x } else { x };
             let key = (signed(a, want[0]).to_bits(), signed(b, want[1]).to_bits());
             if let Some(k) = self.const_vecs.get(&key) {
@@ -1185,10 +1210,9 @@ impl LaneEmitter<'_> {
             return Ok(());
         };
         let is_const = |e: &Self, s: [Id; 2]| e.const_value(s[0]).is_some();
-        let none = [false, false];
         let (rhs, sigma) = if matches!(self.arena.node(l), Node::Mul(..)) {
-            let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], none)?;
-            let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], none)?;
+            let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], None)?;
+            let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], None)?;
             (quote!(#va * #vb), [sa[0] ^ sb[0], sa[1] ^ sb[1]])
         } else {
             let folded = self
@@ -1200,13 +1224,31 @@ impl LaneEmitter<'_> {
             if let Some((q, slot)) = folded {
                 // b = ±(q₁ q₂): one multiply-add when b enters with the same sign in both lanes.
                 let [[q1, rq1], [q2, rq2]] = self.lanes.operands[&q];
-                let (v1, s1) = self.operand_vec(q1, rq1, none)?;
-                let (v2, s2) = self.operand_vec(q2, rq2, none)?;
                 let (_, bn) = strip(self.arena, slots[slot][0]);
                 let (_, rbn) = strip(self.arena, slots[slot][1]);
-                let sq = [s1[0] ^ s2[0] ^ bn, s1[1] ^ s2[1] ^ rbn];
                 let [a, ra] = slots[1 - slot];
-                let (va, sa) = self.operand_vec(a, ra, sq)?;
+                let (v1, v2, sq, va, sa);
+                if is_const(self, [q2, rq2]) || is_const(self, [q1, rq1]) {
+                    // A constant factor takes the signs that make the product enter like the
+                    // addend in both lanes.
+                    let ([c, rc], [x, rx]) = if is_const(self, [q2, rq2]) {
+                        ([q2, rq2], [q1, rq1])
+                    } else {
+                        ([q1, rq1], [q2, rq2])
+                    };
+                    let (vx, sx) = self.operand_vec(x, rx, None)?;
+                    (va, sa) = self.operand_vec(a, ra, None)?;
+                    let want = [sa[0] ^ sx[0] ^ bn, sa[1] ^ sx[1] ^ rbn];
+                    let (vc, sc) = self.operand_vec(c, rc, Some(want))?;
+                    (v1, v2) = (vx, vc);
+                    sq = [sx[0] ^ sc[0] ^ bn, sx[1] ^ sc[1] ^ rbn];
+                } else {
+                    let (w1, s1) = self.operand_vec(q1, rq1, None)?;
+                    let (w2, s2) = self.operand_vec(q2, rq2, None)?;
+                    (v1, v2) = (w1, w2);
+                    sq = [s1[0] ^ s2[0] ^ bn, s1[1] ^ s2[1] ^ rbn];
+                    (va, sa) = self.operand_vec(a, ra, Some(sq))?;
+                }
                 let d = [sa[0] ^ sq[0], sa[1] ^ sq[1]];
                 if d[0] == d[1] {
                     let rhs = if d[0] {
@@ -1224,12 +1266,12 @@ impl LaneEmitter<'_> {
                 None => {
                     // A constant takes the other operand's signs.
                     let (va, sa, vb, sb) = if is_const(self, slots[0]) {
-                        let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], none)?;
-                        let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], sb)?;
+                        let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], None)?;
+                        let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], Some(sb))?;
                         (va, sa, vb, sb)
                     } else {
-                        let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], none)?;
-                        let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], sa)?;
+                        let (va, sa) = self.operand_vec(slots[0][0], slots[0][1], None)?;
+                        let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], Some(sa))?;
                         (va, sa, vb, sb)
                     };
                     let d = [sa[0] ^ sb[0], sa[1] ^ sb[1]];
@@ -1274,33 +1316,70 @@ fn base_uses(arena: &Arena, p: &Program) -> HashMap<Id, u32> {
 
 /// [`function_body`] with the pairs of `lanes` in two-lane vectors (see [`LaneEmitter`]).
 ///
-/// Which leaf pairs to pack with a negated right lane is chosen greedily, one flip at a time,
-/// to minimise the sums that need a sign vector (a flip costs one negation; a sign vector one
-/// multiply-add that a product could otherwise have been folded into).
+/// Which leaf pairs to pack with a negated right lane follows the mirror's parities: each pair
+/// of mirrored coordinates is either the same or the opposite angle on the two sides, which
+/// flips the sine, the angle and the velocity together (never the cosine). The parities are
+/// chosen to minimise the sums that need a sign vector: by trying every combination for up
+/// to [`MAX_PARITY_SEARCH`] coordinates, one coordinate at a time beyond.
 fn lane_body(
     t: &Traced,
     spec: &FunctionSpec<'_>,
     consts: &HashMap<Id, Ident>,
     lanes: &Lanes,
 ) -> Result<TokenStream, String> {
-    let leaves: Vec<usize> = (0..lanes.pairs.len())
-        .filter(|k| !lanes.operands.contains_key(k))
+    let offset = if t.floating { 6 } else { 0 };
+    // The coordinate whose parity flips each leaf pair (none for cosines and other pairs).
+    let group: Vec<Option<usize>> = lanes
+        .pairs
+        .iter()
+        .enumerate()
+        .map(|(k, &[l, _])| {
+            if lanes.operands.contains_key(&k) {
+                return None;
+            }
+            match t.arena.node(l) {
+                Node::Var(v) | Node::Sin(v) => match t.vars.get(v as usize)? {
+                    VarKind::Theta(c) => Some(*c),
+                    VarKind::Vel(i) if *i >= offset => Some(i - offset),
+                    _ => None,
+                },
+                _ => None,
+            }
+        })
         .collect();
-    let mut flips = vec![false; lanes.pairs.len()];
-    let (mut stmts, mut best) = lane_statements(t, spec, consts, lanes, &flips)?;
-    for _round in 0..3 {
-        let mut improved = false;
-        for &k in &leaves {
-            flips[k] = !flips[k];
-            let (s, mixed) = lane_statements(t, spec, consts, lanes, &flips)?;
+    let mut coords: Vec<usize> = group.iter().flatten().copied().collect();
+    coords.sort_unstable();
+    coords.dedup();
+    let flips_of = |bits: &[bool]| -> Vec<bool> {
+        group
+            .iter()
+            .map(|g| {
+                g.is_some_and(|c| coords.iter().position(|&x| x == c).is_some_and(|i| bits[i]))
+            })
+            .collect()
+    };
+    let mut bits = vec![false; coords.len()];
+    let (mut stmts, mut best) = lane_statements(t, spec, consts, lanes, &flips_of(&bits))?;
+    if coords.len() <= MAX_PARITY_SEARCH {
+        for mask in 1u32..(1 << coords.len()) {
+            if best == 0 {
+                break;
+            }
+            let b: Vec<bool> = (0..coords.len()).map(|i| mask >> i & 1 == 1).collect();
+            let (s, mixed) = lane_statements(t, spec, consts, lanes, &flips_of(&b))?;
             if mixed < best {
-                (stmts, best, improved) = (s, mixed, true);
-            } else {
-                flips[k] = !flips[k];
+                (stmts, best) = (s, mixed);
             }
         }
-        if !improved || best == 0 {
-            break;
+    } else {
+        for i in 0..coords.len() {
+            bits[i] = true;
+            let (s, mixed) = lane_statements(t, spec, consts, lanes, &flips_of(&bits))?;
+            if mixed < best {
+                (stmts, best) = (s, mixed);
+            } else {
+                bits[i] = false;
+            }
         }
     }
     let (mut body, _) = prologue(t, spec.program);

@@ -238,7 +238,22 @@ pub fn pair(arena: &Arena, p: &Program, var_pairs: &[[u32; 2]]) -> Lanes {
         let Some(cands) = index.get(&(is_mul, ma.min(mb), ma.max(mb))) else {
             continue;
         };
-        let Some(&r) = cands.iter().find(|&&r| !taken[r as usize]) else {
+        // Of several candidates, a mirror's constants have the same magnitudes.
+        let consts_of = |x: Id| -> Vec<f64> {
+            match arena.node(x) {
+                Node::Add(a, b) | Node::Mul(a, b) => [a, b]
+                    .iter()
+                    .filter_map(|&o| arena.as_const(strip(arena, o).0).map(f64::abs))
+                    .collect(),
+                _ => Vec::new(),
+            }
+        };
+        let mine = consts_of(id);
+        let free = || cands.iter().copied().filter(|&r| !taken[r as usize]);
+        let Some(r) = free()
+            .find(|&r| consts_of(r) == mine)
+            .or_else(|| free().next())
+        else {
             continue;
         };
         let (Node::Add(ra, rb) | Node::Mul(ra, rb)) = arena.node(r) else {

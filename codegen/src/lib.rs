@@ -56,6 +56,9 @@ pub struct FunctionReport {
     pub ops: optimize::OpCounts,
     /// Number of `let` temporaries.
     pub lets: usize,
+    /// Mirrored pairs of nodes computed in two lanes ([`lanes`]; 0 where the function is
+    /// chunked or the model has no mirrored subtrees).
+    pub pairs: usize,
 }
 
 /// Report of one generation (serializable; field names are stable).
@@ -386,6 +389,7 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
             name: s.name.to_string(),
             ops: s.program.counts,
             lets: s.program.lets.len(),
+            pairs: s.emitted_pairs(),
         })
         .collect();
     let ops_mcg = functions[..3].iter().map(|f| f.ops.total()).sum();

@@ -113,3 +113,69 @@ fn aerobat_fused_mass_coriolis_gravity_meets_its_operation_target() {
         assert_eq!(t.coriolis[j][j], codegen::expr::ZERO, "C[{j}][{j}]");
     }
 }
+
+/// The two wings pair up in two-lane registers (`codegen::lanes`): their angles and velocities
+/// are found as mirrors, most one-wing operations of the fused function get a partner, and
+/// every pair is a true mirror (its right node's operands are the partners of its left node's,
+/// the same shared node, or constants). A chain has no mirrored subtrees and gets no pairs.
+#[test]
+fn mirrored_wings_share_two_lane_registers() {
+    use codegen::expr::Node;
+    use codegen::lanes::{mirrored_variables, pair, strip};
+    let m = codegen::model::load(&models_dir().join("aerobat.json")).expect("aerobat loads");
+    let (t, _) = codegen::recursive::trace(&m);
+    let vars = mirrored_variables(&m, &t.vars, t.floating);
+    assert_eq!(vars.len(), 8, "four angles and four velocities per wing");
+    let roots: Vec<_> = t
+        .mass
+        .iter()
+        .chain(&t.coriolis)
+        .flatten()
+        .copied()
+        .collect();
+    let mut arena = t.arena.clone();
+    let p = codegen::optimize::optimize(&mut arena, &roots, 1).expect("optimizes");
+    let lanes = pair(&arena, &p, &vars);
+    // Both lanes of a pair are lets: at least a third of the function is in lanes.
+    assert!(
+        lanes.pairs.len() * 2 * 3 > p.lets.len(),
+        "{} pairs for {} lets",
+        lanes.pairs.len(),
+        p.lets.len()
+    );
+    for (k, &[l, r]) in lanes.pairs.iter().enumerate() {
+        let Some(slots) = lanes.operands.get(&k) else {
+            continue; // a leaf pair: variables or their sines and cosines
+        };
+        assert_eq!(
+            std::mem::discriminant(&arena.node(l)),
+            std::mem::discriminant(&arena.node(r))
+        );
+        let (Node::Add(a, b) | Node::Mul(a, b)) = arena.node(r) else {
+            panic!("pair {k}: not an operation");
+        };
+        let mut right = [slots[0][1], slots[1][1]];
+        right.sort_unstable();
+        let mut actual = [a, b];
+        actual.sort_unstable();
+        assert_eq!(
+            right, actual,
+            "pair {k}: the right operands are the node's own"
+        );
+        for [lo, ro] in *slots {
+            let (lb, rb) = (strip(&arena, lo).0, strip(&arena, ro).0);
+            let both_const = arena.as_const(lb).is_some() && arena.as_const(rb).is_some();
+            let mirrored = lanes
+                .member
+                .get(&lb)
+                .is_some_and(|&(q, lane)| lane == 0 && lanes.pairs[q][1] == rb);
+            assert!(
+                both_const || lb == rb || mirrored,
+                "pair {k}: operands do not mirror"
+            );
+        }
+    }
+    let chain = codegen::model::load(&models_dir().join("chain12.json")).expect("chain loads");
+    let (tc, _) = codegen::recursive::trace(&chain);
+    assert!(mirrored_variables(&chain, &tc.vars, tc.floating).is_empty());
+}
