@@ -150,7 +150,7 @@ fn probe_crate(root: &Path, source: &str) -> Result<(), String> {
         &root.join("Cargo.toml"),
         "[package]\nname = \"scaling_probe\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n\
          [features]\ndefault = [\"std\"]\nstd = [\"nalgebra/std\"]\n\n\
-         [dependencies]\nnalgebra = { version = \"0.35\", default-features = false, features = [\"libm\"] }\nlibm = \"0.2\"\n\n\
+         [dependencies]\nnalgebra = { version = \"0.35\", default-features = false, features = [\"libm\"] }\nlibm = \"0.2\"\nwide = { version = \"1.7\", default-features = false }\n\n\
          [[bin]]\nname = \"probe\"\npath = \"src/main.rs\"\n\n[profile.release]\ndebug = false\n\n[workspace]\n",
     )?;
     let lock = root.join("Cargo.lock");
