@@ -220,7 +220,8 @@ impl StorePlan {
     }
 }
 
-/// Mirrored coordinates up to which every choice of parities is tried ([`lane_body`]).
+/// Mirrored coordinates up to which every choice of lane parities is tried (more are tried
+/// one at a time).
 pub const MAX_PARITY_SEARCH: usize = 8;
 
 impl FunctionSpec<'_> {
