@@ -106,16 +106,7 @@ fn function_body(
     for (&id, name) in consts {
         names.insert(id, quote!(#name));
     }
-    let zero = quote!(0.0);
-    let name_of = |names: &HashMap<Id, TokenStream>, id: Id| -> Result<TokenStream, String> {
-        if arena.as_const(id) == Some(0.0) {
-            return Ok(zero.clone());
-        }
-        names
-            .get(&id)
-            .cloned()
-            .ok_or_else(|| format!("internal: node {id} used before definition"))
-    };
+    let name_of = |names: &HashMap<Id, TokenStream>, id: Id| lookup(arena, names, id);
     let plan = StorePlan::new(arena, p, spec.outputs, t.nv);
     let root_expr = |names: &HashMap<Id, TokenStream>, id: Id| -> Result<TokenStream, String> {
         if let Node::Neg(y) = arena.node(id)
@@ -151,6 +142,17 @@ fn function_body(
     }
     let ret = output_arrays(spec.outputs);
     Ok((quote! { #(#stmts)* #ret }, Vec::new()))
+}
+
+/// The name of node `id` (a zero constant is written `0.0`).
+fn lookup(arena: &Arena, names: &HashMap<Id, TokenStream>, id: Id) -> Result<TokenStream, String> {
+    if arena.as_const(id) == Some(0.0) {
+        return Ok(quote!(0.0));
+    }
+    names
+        .get(&id)
+        .cloned()
+        .ok_or_else(|| format!("internal: node {id} used before definition"))
 }
 
 /// The input loads and the trigonometry of a function, and the names they give to the
@@ -513,14 +515,7 @@ fn chunked_body(
         calls.push(quote! { #m::run(q, #call_v &mut r, #(#out_args),*); });
     }
     // Main function: inputs, trigonometry into registers, the chunks, then the outputs.
-    let mut stmts = Vec::new();
-    for &vk in &p.vars {
-        let kind = t.vars[vk as usize];
-        let ident = var_ident(kind);
-        let access = var_access(kind);
-        stmts.push(quote! { let #ident = #access; });
-    }
-    stmts.push(trig_statement(t, &p.trig_vars));
+    let (mut stmts, _) = prologue(t, p);
     stmts.push(quote! { let mut r = [0.0f64; #nreg]; });
     for &id in &order {
         if is_trig(id) {

@@ -162,14 +162,18 @@ pub fn pair(arena: &Arena, p: &Program, var_pairs: &[[u32; 2]]) -> Lanes {
             _ => None,
         };
     }
-    let used = |id: Id| -> bool {
-        // A leaf is used when a live node reads it.
-        p.lets.iter().any(|&x| match arena.node(x) {
-            Node::Add(a, b) | Node::Mul(a, b) => a == id || b == id,
-            Node::Neg(a) => a == id,
-            _ => false,
-        }) || p.roots.contains(&id)
-    };
+    // A leaf is used when a live node reads it or it is an output.
+    let mut read: std::collections::HashSet<Id> = p.roots.iter().copied().collect();
+    for &x in &p.lets {
+        match arena.node(x) {
+            Node::Add(a, b) | Node::Mul(a, b) => read.extend([a, b]),
+            Node::Neg(a) => {
+                read.insert(a);
+            }
+            _ => {}
+        }
+    }
+    let used = |id: Id| read.contains(&id);
     let mut leaves: Vec<(Id, Id)> = Vec::new();
     for (&(kind, k), &l) in &leaf_of {
         let r = var_partner[k as usize];

@@ -225,50 +225,34 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         .map_err(Error::Check)?;
     // Alternatives are tried only on small models (each doubles the optimizer's work).
     let try_alternatives = model.bodies.len() <= ALTERNATIVES_MAX_BODIES;
-    // The alternative forms of the vectors with G must have the same values.
-    let mut alt_traced = traced.clone();
-    alt_traced.gravity.clone_from(&alt.gravity);
-    alt_traced.observer_vector.clone_from(&alt.observer_vector);
-    alt_traced.bias.clone_from(&alt.bias);
+    // Every alternative form (the vectors with G, G from M, the root-frame vectors) must have
+    // the traced values.
     if try_alternatives {
-        check::agree(
-            &model.name,
-            &alt_traced,
-            &traced,
-            check::CROSS_CHECK_STATES,
-            CHECK_SEED,
-        )
-        .map_err(Error::Check)?;
-    }
-    let mut root_traced = traced.clone();
-    root_traced.momentum.clone_from(&alt.momentum_root);
-    root_traced
-        .observer_vector
-        .clone_from(&alt.observer_vector_root);
-    root_traced.bias.clone_from(&alt.bias_root[0]);
-    if try_alternatives {
-        check::agree(
-            &model.name,
-            &root_traced,
-            &traced,
-            check::CROSS_CHECK_STATES,
-            CHECK_SEED,
-        )
-        .map_err(Error::Check)?;
-    }
-    if try_alternatives {
+        let agree = |alternative: &trace::Traced| {
+            check::agree(
+                &model.name,
+                alternative,
+                &traced,
+                check::CROSS_CHECK_STATES,
+                CHECK_SEED,
+            )
+            .map_err(Error::Check)
+        };
+        let mut alt_traced = traced.clone();
+        alt_traced.gravity.clone_from(&alt.gravity);
+        alt_traced.observer_vector.clone_from(&alt.observer_vector);
+        alt_traced.bias.clone_from(&alt.bias);
+        agree(&alt_traced)?;
         alt_traced.gravity.clone_from(&alt.gravity_from_mass);
-        check::agree(
-            &model.name,
-            &alt_traced,
-            &traced,
-            check::CROSS_CHECK_STATES,
-            CHECK_SEED,
-        )
-        .map_err(Error::Check)?;
+        agree(&alt_traced)?;
+        let mut root_traced = traced.clone();
+        root_traced.momentum.clone_from(&alt.momentum_root);
+        root_traced
+            .observer_vector
+            .clone_from(&alt.observer_vector_root);
+        root_traced.bias.clone_from(&alt.bias_root[0]);
+        agree(&root_traced)?;
     }
-    drop(alt_traced);
-    drop(root_traced);
     let cross_check = if model_as_written.bodies.len() <= CROSS_CHECK_MAX_BODIES {
         let reference = trace::trace(model_as_written);
         check::agree(

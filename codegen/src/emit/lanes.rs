@@ -2,7 +2,7 @@
 //! for unchunked functions; everything else is emitted as in [`super::function_body`].
 
 use super::{
-    FunctionSpec, Fusion, StorePlan, fma_fusion, fma_rhs, let_rhs, operands, output_arrays,
+    FunctionSpec, Fusion, StorePlan, fma_fusion, fma_rhs, let_rhs, lookup, operands, output_arrays,
     output_declarations, prologue,
 };
 use crate::expr::{Arena, Id, Node};
@@ -18,7 +18,7 @@ use std::collections::HashMap;
 pub const MAX_PARITY_SEARCH: usize = 8;
 
 /// The body of an unchunked function whose mirrored pairs ([`crate::lanes`]) are computed as
-/// two-lane operations (`crate::F2`); everything else is emitted as in [`function_body`].
+/// two-lane operations (`crate::F2`); everything else is emitted as in [`super::function_body`].
 ///
 /// A pair's vector holds its two nodes' values up to a sign per lane (`sigma`), so that a
 /// mirror that differs by negations costs nothing: products multiply the signs, and a sum whose
@@ -28,22 +28,16 @@ struct LaneEmitter<'a> {
     arena: &'a Arena,
     p: &'a Program,
     lanes: &'a Lanes,
-    consts: &'a HashMap<Id, Ident>,
-    /// Position of each let in `p.lets` (its `t` name).
-    pos: HashMap<Id, usize>,
+    prep: &'a Prepared,
+    /// Names of the inputs, constants and emitted values.
     names: HashMap<Id, TokenStream>,
     /// Emitted pair vectors: name and per-lane sign.
     vecs: HashMap<usize, (Ident, [bool; 2])>,
-    /// Product pairs whose one use is slot `.1` of pair sum `.0`: emitted inside it as a
-    /// multiply-add when the product enters with the same sign in both lanes.
-    deferred: HashMap<usize, (usize, usize)>,
     splats: HashMap<Id, Ident>,
     const_vecs: HashMap<(u64, u64), Ident>,
-    fusion: HashMap<Id, Fusion>,
-    absorbed: std::collections::HashSet<Id>,
     stmts: Vec<TokenStream>,
     /// Leaf pairs packed with their right lane negated (chosen to avoid sign vectors).
-    flips: Vec<bool>,
+    flips: &'a [bool],
     /// Sums whose operands' signs differ between the lanes (each costs a sign vector).
     mixed: usize,
 }
@@ -54,23 +48,10 @@ impl LaneEmitter<'_> {
         self.arena.as_const(b).map(|c| if neg { -c } else { c })
     }
 
-    fn const_name(&self, id: Id) -> Result<TokenStream, String> {
-        if self.arena.as_const(id) == Some(0.0) {
-            return Ok(quote!(0.0));
-        }
-        self.consts
-            .get(&id)
-            .map(|k| quote!(#k))
-            .ok_or_else(|| format!("internal: constant {id} has no name"))
-    }
-
     /// The scalar value of node `id`, emitting a lane read or a deferred negation if needed.
     fn scalar(&mut self, id: Id) -> Result<TokenStream, String> {
-        if let Some(n) = self.names.get(&id) {
-            return Ok(n.clone());
-        }
-        if self.arena.as_const(id).is_some() {
-            return self.const_name(id);
+        if let Ok(n) = lookup(self.arena, &self.names, id) {
+            return Ok(n);
         }
         if let Some(&(k, lane)) = self.lanes.member.get(&id) {
             let (w, sigma) = self.vecs.get(&k).cloned().ok_or_else(|| {
@@ -84,7 +65,7 @@ impl LaneEmitter<'_> {
             return Ok(quote!(#x));
         }
         if let Node::Neg(y) = self.arena.node(id)
-            && let Some(&n) = self.pos.get(&id)
+            && let Some(&n) = self.prep.pos.get(&id)
         {
             // A negation deferred because its operand lives in a lane.
             let y = self.scalar(y)?;
@@ -99,7 +80,7 @@ impl LaneEmitter<'_> {
     /// A scalar let (or a fused sum), its operands first.
     fn emit_scalar(&mut self, id: Id, n: usize) -> Result<(), String> {
         let mut reads = operands(self.arena, self.p, id);
-        if let Some(f) = self.fusion.get(&id) {
+        if let Some(f) = self.prep.fusion.get(&id) {
             reads = operands(self.arena, self.p, f.product);
             let addend = match self.arena.node(f.addend) {
                 Node::Neg(z) if self.p.folded_neg[f.addend as usize] => z,
@@ -110,22 +91,9 @@ impl LaneEmitter<'_> {
         for r in reads {
             self.scalar(r)?;
         }
-        let names = &self.names;
-        let consts = self.consts;
-        let arena = self.arena;
-        let name = |x: Id| -> Result<TokenStream, String> {
-            if arena.as_const(x) == Some(0.0) {
-                return Ok(quote!(0.0));
-            }
-            if let Some(k) = consts.get(&x) {
-                return Ok(quote!(#k));
-            }
-            names
-                .get(&x)
-                .cloned()
-                .ok_or_else(|| format!("internal: node {x} used before definition"))
-        };
-        let rhs = match self.fusion.get(&id) {
+        let (arena, names) = (self.arena, &self.names);
+        let name = |x: Id| lookup(arena, names, x);
+        let rhs = match self.prep.fusion.get(&id) {
             Some(f) => fma_rhs(arena, self.p, f, &name)?,
             None => let_rhs(arena, self.p, id, &name)?,
         };
@@ -156,7 +124,7 @@ impl LaneEmitter<'_> {
             let k = format_ident!("kv{}", self.const_vecs.len());
             let lane = |x: Id, flip: bool| -> Result<TokenStream, String> {
                 let (b, neg) = strip(self.arena, x);
-                let name = self.const_name(b)?;
+                let name = lookup(self.arena, &self.names, b)?;
                 Ok(if neg ^ flip { quote!(-#name) } else { name })
             };
             let (la, lb) = (lane(lo, want[0])?, lane(ro, want[1])?);
@@ -200,7 +168,7 @@ impl LaneEmitter<'_> {
 
     /// Emits pair `k` unless it is already computed (or deferred into its sum, unless `force`).
     fn emit_pair(&mut self, k: usize, force: bool) -> Result<(), String> {
-        if self.vecs.contains_key(&k) || (!force && self.deferred.contains_key(&k)) {
+        if self.vecs.contains_key(&k) || (!force && self.prep.deferred.contains_key(&k)) {
             return Ok(());
         }
         let [l, r] = self.lanes.pairs[k];
@@ -220,11 +188,7 @@ impl LaneEmitter<'_> {
             let (vb, sb) = self.operand_vec(slots[1][0], slots[1][1], None)?;
             (quote!(#va * #vb), [sa[0] ^ sb[0], sa[1] ^ sb[1]])
         } else {
-            let folded = self
-                .deferred
-                .iter()
-                .find(|&(_, &(s, _))| s == k)
-                .map(|(&q, &(_, slot))| (q, slot));
+            let folded = self.prep.folded.get(&k).copied();
             let mut fused = None;
             if let Some((q, slot)) = folded {
                 // b = ±(q₁ q₂): one multiply-add when b enters with the same sign in both lanes.
@@ -319,7 +283,82 @@ fn base_uses(arena: &Arena, p: &Program) -> HashMap<Id, u32> {
     uses
 }
 
-/// [`function_body`] with the pairs of `lanes` in two-lane vectors (see [`LaneEmitter`]).
+/// What [`lane_statements`] needs that does not depend on the leaf flips: computed once per
+/// function, not once per choice of parities.
+struct Prepared {
+    plan: StorePlan,
+    /// Names of the inputs and the constants.
+    names: HashMap<Id, TokenStream>,
+    /// Position of each let in `p.lets` (its `t` name).
+    pos: HashMap<Id, usize>,
+    /// Scalar multiply-adds (neither the sum nor the product in a pair), and their products.
+    fusion: HashMap<Id, Fusion>,
+    absorbed: std::collections::HashSet<Id>,
+    /// Product pairs whose one use is slot `.1` of pair sum `.0`: emitted inside it as a
+    /// multiply-add when the product enters with the same sign in both lanes.
+    deferred: HashMap<usize, (usize, usize)>,
+    /// The same by sum: its deferred product and that product's slot.
+    folded: HashMap<usize, (usize, usize)>,
+}
+
+impl Prepared {
+    fn new(
+        t: &Traced,
+        spec: &FunctionSpec<'_>,
+        consts: &HashMap<Id, Ident>,
+        lanes: &Lanes,
+    ) -> Self {
+        let arena = &t.arena;
+        let p = spec.program;
+        let (_, mut names) = prologue(t, p);
+        for (&id, k) in consts {
+            names.insert(id, quote!(#k));
+        }
+        let mut fusion = fma_fusion(arena, p);
+        fusion.retain(|sum, f| {
+            !lanes.member.contains_key(sum) && !lanes.member.contains_key(&f.product)
+        });
+        let absorbed = fusion.values().map(|f| f.product).collect();
+        let uses = base_uses(arena, p);
+        let mut deferred: HashMap<usize, (usize, usize)> = HashMap::new();
+        for (k, &[l, _]) in lanes.pairs.iter().enumerate() {
+            if !matches!(arena.node(l), Node::Add(..)) {
+                continue;
+            }
+            let Some(slots) = lanes.operands.get(&k) else {
+                continue;
+            };
+            for (slot, &[lo, ro]) in slots.iter().enumerate() {
+                let (lb, rb) = (strip(arena, lo).0, strip(arena, ro).0);
+                if let Some(&(q, 0)) = lanes.member.get(&lb)
+                    && lanes.pairs[q] == [lb, rb]
+                    && matches!(arena.node(lb), Node::Mul(..))
+                    && uses.get(&lb) == Some(&1)
+                    && uses.get(&rb) == Some(&1)
+                    && !deferred.contains_key(&q)
+                {
+                    deferred.insert(q, (k, slot));
+                    break;
+                }
+            }
+        }
+        let folded = deferred
+            .iter()
+            .map(|(&q, &(k, slot))| (k, (q, slot)))
+            .collect();
+        Prepared {
+            plan: StorePlan::new(arena, p, spec.outputs, t.nv),
+            names,
+            pos: p.lets.iter().enumerate().map(|(n, &id)| (id, n)).collect(),
+            fusion,
+            absorbed,
+            deferred,
+            folded,
+        }
+    }
+}
+
+/// [`super::function_body`] with the pairs of `lanes` in two-lane vectors (see [`LaneEmitter`]).
 ///
 /// Which leaf pairs to pack with a negated right lane follows the mirror's parities: each pair
 /// of mirrored coordinates is either the same or the opposite angle on the two sides, which
@@ -363,15 +402,17 @@ pub(super) fn lane_body(
             })
             .collect()
     };
+    let prep = Prepared::new(t, spec, consts, lanes);
+    let run = |bits: &[bool]| lane_statements(t, spec, lanes, &prep, &flips_of(bits));
     let mut bits = vec![false; coords.len()];
-    let (mut stmts, mut best) = lane_statements(t, spec, consts, lanes, &flips_of(&bits))?;
+    let (mut stmts, mut best) = run(&bits)?;
     if coords.len() <= MAX_PARITY_SEARCH {
         for mask in 1u32..(1 << coords.len()) {
             if best == 0 {
                 break;
             }
             let b: Vec<bool> = (0..coords.len()).map(|i| mask >> i & 1 == 1).collect();
-            let (s, mixed) = lane_statements(t, spec, consts, lanes, &flips_of(&b))?;
+            let (s, mixed) = run(&b)?;
             if mixed < best {
                 (stmts, best) = (s, mixed);
             }
@@ -379,7 +420,7 @@ pub(super) fn lane_body(
     } else {
         for i in 0..coords.len() {
             bits[i] = true;
-            let (s, mixed) = lane_statements(t, spec, consts, lanes, &flips_of(&bits))?;
+            let (s, mixed) = run(&bits)?;
             if mixed < best {
                 (stmts, best) = (s, mixed);
             } else {
@@ -399,57 +440,24 @@ pub(super) fn lane_body(
 fn lane_statements(
     t: &Traced,
     spec: &FunctionSpec<'_>,
-    consts: &HashMap<Id, Ident>,
     lanes: &Lanes,
+    prep: &Prepared,
     flips: &[bool],
 ) -> Result<(Vec<TokenStream>, usize), String> {
     let arena = &t.arena;
     let p = spec.program;
-    let (_, names) = prologue(t, p);
-    let plan = StorePlan::new(arena, p, spec.outputs, t.nv);
-    let mut fusion = fma_fusion(arena, p);
-    fusion
-        .retain(|sum, f| !lanes.member.contains_key(sum) && !lanes.member.contains_key(&f.product));
-    let absorbed: std::collections::HashSet<Id> = fusion.values().map(|f| f.product).collect();
-    let uses = base_uses(arena, p);
-    let mut deferred: HashMap<usize, (usize, usize)> = HashMap::new();
-    for (k, &[l, _]) in lanes.pairs.iter().enumerate() {
-        if !matches!(arena.node(l), Node::Add(..)) {
-            continue;
-        }
-        let Some(slots) = lanes.operands.get(&k) else {
-            continue;
-        };
-        for (slot, &[lo, ro]) in slots.iter().enumerate() {
-            let (lb, rb) = (strip(arena, lo).0, strip(arena, ro).0);
-            if let Some(&(q, 0)) = lanes.member.get(&lb)
-                && lanes.pairs[q] == [lb, rb]
-                && matches!(arena.node(lb), Node::Mul(..))
-                && uses.get(&lb) == Some(&1)
-                && uses.get(&rb) == Some(&1)
-                && !deferred.contains_key(&q)
-            {
-                deferred.insert(q, (k, slot));
-                break;
-            }
-        }
-    }
-    let pos: HashMap<Id, usize> = p.lets.iter().enumerate().map(|(n, &id)| (id, n)).collect();
+    let plan = &prep.plan;
     let mut e = LaneEmitter {
         arena,
         p,
         lanes,
-        consts,
-        pos,
-        names,
+        prep,
+        names: prep.names.clone(),
         vecs: HashMap::new(),
-        deferred,
         splats: HashMap::new(),
         const_vecs: HashMap::new(),
-        fusion,
-        absorbed,
         stmts: Vec::new(),
-        flips: flips.to_vec(),
+        flips,
         mixed: 0,
     };
     let root_expr = |e: &mut LaneEmitter<'_>, r: Id| -> Result<TokenStream, String> {
@@ -468,7 +476,7 @@ fn lane_statements(
     for (n, &id) in p.lets.iter().enumerate() {
         if let Some(&(k, _)) = lanes.member.get(&id) {
             e.emit_pair(k, false)?;
-        } else if e.absorbed.contains(&id) {
+        } else if prep.absorbed.contains(&id) {
             continue; // emitted inside the sum that is its only use
         } else if let Node::Neg(y) = arena.node(id)
             && lanes.member.contains_key(&strip(arena, y).0)
