@@ -158,6 +158,16 @@ fn lookup(arena: &Arena, names: &HashMap<Id, TokenStream>, id: Id) -> Result<Tok
 /// The input loads and the trigonometry of a function, and the names they give to the
 /// variable, sine and cosine nodes.
 fn prologue(t: &Traced, p: &Program) -> (Vec<TokenStream>, HashMap<Id, TokenStream>) {
+    prologue_with_trig(t, p, &p.trig_vars)
+}
+
+/// [`prologue`] with the angles of the one `sin_cos_n` call in the order `trig_vars` (a
+/// permutation of `p.trig_vars`).
+fn prologue_with_trig(
+    t: &Traced,
+    p: &Program,
+    trig_vars: &[u32],
+) -> (Vec<TokenStream>, HashMap<Id, TokenStream>) {
     let arena = &t.arena;
     let mut names: HashMap<Id, TokenStream> = HashMap::new();
     let mut stmts = Vec::new();
@@ -168,7 +178,7 @@ fn prologue(t: &Traced, p: &Program) -> (Vec<TokenStream>, HashMap<Id, TokenStre
         stmts.push(quote! { let #ident = #access; });
         names.insert(arena.var_id(k), quote!(#ident));
     }
-    stmts.push(trig_statement(t, &p.trig_vars));
+    stmts.push(trig_statement(t, trig_vars));
     for (id, node) in arena.nodes().iter().enumerate() {
         match *node {
             Node::Sin(k) => {

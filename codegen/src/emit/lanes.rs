@@ -3,7 +3,7 @@
 
 use super::{
     FunctionSpec, Fusion, StorePlan, fma_fusion, fma_rhs, let_rhs, lookup, operands, output_arrays,
-    output_declarations, prologue,
+    output_declarations, prologue, prologue_with_trig,
 };
 use crate::expr::{Arena, Id, Node};
 use crate::lanes::{Lanes, strip};
@@ -299,6 +299,8 @@ struct Prepared {
     deferred: HashMap<usize, (usize, usize)>,
     /// The same by sum: its deferred product and that product's slot.
     folded: HashMap<usize, (usize, usize)>,
+    /// The scheduled negation of each pair member that has one.
+    negs: HashMap<Id, Id>,
 }
 
 impl Prepared {
@@ -346,7 +348,16 @@ impl Prepared {
             .iter()
             .map(|(&q, &(k, slot))| (k, (q, slot)))
             .collect();
+        let negs = p
+            .lets
+            .iter()
+            .filter_map(|&id| match arena.node(id) {
+                Node::Neg(y) if lanes.member.contains_key(&y) => Some((y, id)),
+                _ => None,
+            })
+            .collect();
         Prepared {
+            negs,
             plan: StorePlan::new(arena, p, spec.outputs, t.nv),
             names,
             pos: p.lets.iter().enumerate().map(|(n, &id)| (id, n)).collect(),
@@ -428,11 +439,35 @@ pub(super) fn lane_body(
             }
         }
     }
-    let (mut body, _) = prologue(t, spec.program);
+    let (mut body, _) =
+        prologue_with_trig(t, spec.program, &paired_trig_order(t, lanes, spec.program));
     body.extend(output_declarations(spec.outputs));
     body.extend(stmts);
     let ret = output_arrays(spec.outputs);
     Ok(quote! { #(#body)* #ret })
+}
+
+/// The angles of the function's `sin_cos_n` call with mirrored ones side by side (left, right),
+/// so that each pair of sines or cosines is one half of a vector register as computed.
+fn paired_trig_order(t: &Traced, lanes: &Lanes, p: &Program) -> Vec<u32> {
+    let mut order: Vec<u32> = Vec::with_capacity(p.trig_vars.len());
+    for &[l, r] in &lanes.pairs {
+        if let (Node::Sin(a) | Node::Cos(a), Node::Sin(b) | Node::Cos(b)) =
+            (t.arena.node(l), t.arena.node(r))
+            && p.trig_vars.contains(&a)
+            && p.trig_vars.contains(&b)
+            && !order.contains(&a)
+            && !order.contains(&b)
+        {
+            order.extend([a, b]);
+        }
+    }
+    for &k in &p.trig_vars {
+        if !order.contains(&k) {
+            order.push(k);
+        }
+    }
+    order
 }
 
 /// The statements of [`lane_body`] after the prologue and the output declarations, for one
@@ -473,9 +508,32 @@ fn lane_statements(
         let x = root_expr(&mut e, r)?;
         e.stmts.push(plan.slots[k].store(&x));
     }
+    // Stores anchored at a pair (its members, or their negations) are flushed as soon as the
+    // pair is computed, for both lanes: otherwise a lane waits, live, until the program order
+    // reaches its own node.
+    let mut flushed = std::collections::HashSet::new();
     for (n, &id) in p.lets.iter().enumerate() {
+        if flushed.contains(&id) {
+            if !lanes.member.contains_key(&id) {
+                continue;
+            }
+            e.emit_pair(lanes.member[&id].0, false)?;
+            continue;
+        }
         if let Some(&(k, _)) = lanes.member.get(&id) {
             e.emit_pair(k, false)?;
+            if e.vecs.contains_key(&k) {
+                for &x in &lanes.pairs[k] {
+                    for a in std::iter::once(x).chain(prep.negs.get(&x).copied()) {
+                        if a != id && flushed.insert(a) {
+                            for &(k, r) in plan.after(a) {
+                                let x = root_expr(&mut e, r)?;
+                                e.stmts.push(plan.slots[k].store(&x));
+                            }
+                        }
+                    }
+                }
+            }
         } else if prep.absorbed.contains(&id) {
             continue; // emitted inside the sum that is its only use
         } else if let Node::Neg(y) = arena.node(id)
