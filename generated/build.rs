@@ -17,6 +17,21 @@ fn write_if_changed(path: &Path, content: &str) -> Result<(), String> {
     std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+/// Sets `cfg(aerobat_avx512)` where the generated functions get an AVX-512 build chosen at run
+/// time: x86-64 with std (for the CPU detection), unless the target has AVX-512 already.
+fn avx512_dispatch() {
+    println!("cargo::rustc-check-cfg=cfg(aerobat_avx512)");
+    let var = |k: &str| std::env::var(k).unwrap_or_default();
+    let features = var("CARGO_CFG_TARGET_FEATURE");
+    let has = |f: &str| features.split(',').any(|x| x == f);
+    if var("CARGO_CFG_TARGET_ARCH") == "x86_64"
+        && std::env::var_os("CARGO_FEATURE_STD").is_some()
+        && !(has("avx512f") && has("avx512vl"))
+    {
+        println!("cargo::rustc-cfg=aerobat_avx512");
+    }
+}
+
 fn run() -> Result<(), String> {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").map_err(|e| e.to_string())?);
     let out = PathBuf::from(std::env::var("OUT_DIR").map_err(|e| e.to_string())?);
@@ -29,6 +44,7 @@ fn run() -> Result<(), String> {
     };
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={}", dir.display());
+    avx512_dispatch();
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .map_err(|e| format!("cannot read {}: {e}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))

@@ -597,6 +597,9 @@ pub fn emit_module(
             } else {
                 (quote!(q: &Config), quote!(q))
             };
+            let portable = format_ident!("{}_portable", f.name);
+            let target_portable = format_ident!("{}_portable", target);
+            let doc_portable = format!(" [`{}`] for every CPU of the build target.", f.name);
             fns.push(quote! {
                 #[doc = #doc1]
                 #[doc = ""]
@@ -604,6 +607,12 @@ pub fn emit_module(
                 #[inline]
                 pub fn #ident(#args) -> #ret {
                     #target(#call).#index
+                }
+                #[doc = #doc_portable]
+                #[doc(hidden)]
+                #[inline]
+                pub fn #portable(#args) -> #ret {
+                    #target_portable(#call).#index
                 }
             });
             continue;
@@ -654,13 +663,67 @@ pub fn emit_module(
             } else {
                 quote!(let _ = q;)
             };
+            let call = if f.takes_v { quote!(q, v) } else { quote!(q) };
+            let portable = format_ident!("{}_portable", f.name);
+            let doc_portable = format!(" [`{}`] for every CPU of the build target.", f.name);
+            if chunk {
+                // Chunks are calls of their own: one build for every CPU.
+                fns.push(quote! {
+                    #[doc = #doc1]
+                    #[doc = ""]
+                    #[doc = #doc2]
+                    #cfg
+                    #[inline]
+                    pub fn #ident(#args) -> #ret {
+                        #allow_unused
+                        #body
+                    }
+                    #[doc = #doc_portable]
+                    #cfg
+                    #[doc(hidden)]
+                    #[inline]
+                    pub fn #portable(#args) -> #ret {
+                        #ident(#call)
+                    }
+                });
+                continue;
+            }
+            // Straight-line code spills less with AVX-512's 32 vector registers: the body is
+            // compiled twice, and the CPU picks at run time (`crate::avx512`).
+            let avx = format_ident!("{}_avx512", f.name);
+            let doc_avx = format!(
+                " [`{}`] compiled for AVX-512F and AVX-512VL (call it only where both exist).",
+                f.name
+            );
             fns.push(quote! {
                 #[doc = #doc1]
                 #[doc = ""]
                 #[doc = #doc2]
                 #cfg
                 #[inline]
+                #[allow(unsafe_code)]
                 pub fn #ident(#args) -> #ret {
+                    #[cfg(aerobat_avx512)]
+                    if crate::avx512() {
+                        // SAFETY: the function's one requirement is the pair of CPU features
+                        // that `crate::avx512()` has detected.
+                        return unsafe { #avx(#call) };
+                    }
+                    #portable(#call)
+                }
+                #[doc = #doc_avx]
+                #cfg
+                #[cfg(aerobat_avx512)]
+                #[doc(hidden)]
+                #[target_feature(enable = "avx512f,avx512vl")]
+                pub fn #avx(#args) -> #ret {
+                    #portable(#call)
+                }
+                #[doc = #doc_portable]
+                #cfg
+                #[doc(hidden)]
+                #[inline(always)]
+                pub fn #portable(#args) -> #ret {
                     #allow_unused
                     #body
                 }

@@ -3,7 +3,10 @@
 //! Each model is a module (`generated::aerobat`, …) with free functions and a unit type
 //! implementing [`Dynamics`], so that downstream code can be generic over models.
 #![cfg_attr(not(feature = "std"), no_std)]
-#![forbid(unsafe_code)]
+// One kind of unsafe code, emitted by the generator: the call of a function's AVX-512 build
+// after the CPU's features were checked (`avx512`). It spills less and is measured faster
+// (README, "Benchmarks"); everything else is safe.
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub use nalgebra;
@@ -226,6 +229,33 @@ fn reduced_sin_cos(x: f64) -> (u64, f64, f64) {
     let w = 1.0 - hz;
     let c = w + fma(z, cp, (1.0 - w) - hz);
     (quadrant, s, c)
+}
+
+/// True when the generated functions run their AVX-512 builds: the CPU has AVX-512F and
+/// AVX-512VL and the environment variable `AEROBAT_NO_AVX512` is unset (read once).
+#[cfg(aerobat_avx512)]
+#[doc(hidden)]
+#[inline]
+pub fn avx512() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        std::env::var_os("AEROBAT_NO_AVX512").is_none()
+            && std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+    })
+}
+
+/// Which build of the generated functions runs on this CPU: `"avx512"` (x86-64 with AVX-512F
+/// and AVX-512VL, unless `AEROBAT_NO_AVX512` is set) or `"portable"` (the build target's).
+pub fn instruction_set() -> &'static str {
+    #[cfg(aerobat_avx512)]
+    if avx512() {
+        return "avx512";
+    }
+    #[cfg(all(target_feature = "avx512f", target_feature = "avx512vl"))]
+    return "avx512";
+    #[allow(unreachable_code)]
+    "portable"
 }
 
 /// Two f64 lanes: the generated code computes a pair of mirrored subtrees (Aerobat's wings) in

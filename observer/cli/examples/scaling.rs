@@ -158,6 +158,18 @@ fn probe_crate(root: &Path, source: &str) -> Result<(), String> {
         std::fs::copy(ws.join("Cargo.lock"), &lock).map_err(|e| format!("Cargo.lock: {e}"))?;
     }
     write(&root.join("src/lib.rs"), &lib)?;
+    // The same choice of an AVX-512 build as `generated`'s build script makes (its function).
+    let build = std::fs::read_to_string(ws.join("generated/build.rs"))
+        .map_err(|e| format!("generated/build.rs: {e}"))?;
+    let start = build.find("fn avx512_dispatch() {");
+    let dispatch = start.and_then(|a| build[a..].find("\n}\n").map(|b| &build[a..a + b + 3]));
+    let Some(dispatch) = dispatch else {
+        return Err("generated/build.rs has no avx512_dispatch(); update the scaling probe".into());
+    };
+    write(
+        &root.join("build.rs"),
+        &format!("fn main() {{\n    avx512_dispatch();\n}}\n\n{dispatch}"),
+    )?;
     // Without `#[inline]` the probe binary links the library's code instead of compiling every
     // function a second time, so the timed library build is the whole cost.
     write(
