@@ -2,6 +2,11 @@
 //!
 //! Each model is a module (`generated::aerobat`, …) with free functions and a unit type
 //! implementing [`Dynamics`], so that downstream code can be generic over models.
+//!
+//! On x86-64 every straight-line function is compiled twice, for the build target and for
+//! AVX-512F + AVX-512VL, and the CPU picks at run time ([`instruction_set`]): the second build
+//! has 32 vector registers instead of 16, so the long functions spill less. Both give the same
+//! bits (`tests/dispatch.rs`).
 #![cfg_attr(not(feature = "std"), no_std)]
 // One kind of unsafe code, emitted by the generator: the call of a function's AVX-512 build
 // after the CPU's features were checked (`avx512`). It spills less and is measured faster
