@@ -695,10 +695,17 @@ pub fn emit_module(
                 " [`{}`] compiled for AVX-512F and AVX-512VL (call it only where both exist).",
                 f.name
             );
+            let doc_dispatch = format!(
+                " Runs `{}` where the CPU has AVX-512F and AVX-512VL (`crate::avx512`), else \
+                 `{}`: the same bits.",
+                avx, portable
+            );
             fns.push(quote! {
                 #[doc = #doc1]
                 #[doc = ""]
                 #[doc = #doc2]
+                #[doc = ""]
+                #[doc = #doc_dispatch]
                 #cfg
                 #[inline]
                 #[allow(unsafe_code)]
