@@ -224,7 +224,7 @@ fn reduced_sin_cos(x: f64) -> (u64, f64, f64) {
     // operation, which vectorizes where an `as i64` cast does not).
     let quadrant = t.to_bits() & 3;
     let n = t - ROUND;
-    // n·PIO2_1 is exact (above), so the first step is exact with or without fusion.
+    // n·PIO2_1 is exact (above), so the first step rounds the same with or without fusion.
     let r = fma(n, -PIO2_1T, fma(n, -PIO2_1, x));
     let z = r * r;
     let sp = fma(z, fma(z, fma(z, fma(z, S6, S5), S4), S3), S2);
