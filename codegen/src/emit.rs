@@ -577,6 +577,13 @@ pub fn emit_module(
         quote!(crate::FixedConfig<NJ>)
     };
     let mut fns = Vec::new();
+    // Every function has a `NAME_portable`: the build target's code (see below).
+    let portable_of = |name: &str| {
+        (
+            format_ident!("{}_portable", name),
+            format!(" [`{name}`] for every CPU of the build target."),
+        )
+    };
     for f in functions {
         if let Some((target, index)) = f.delegate {
             let ident = format_ident!("{}", f.name);
@@ -597,9 +604,8 @@ pub fn emit_module(
             } else {
                 (quote!(q: &Config), quote!(q))
             };
-            let portable = format_ident!("{}_portable", f.name);
+            let (portable, doc_portable) = portable_of(f.name);
             let target_portable = format_ident!("{}_portable", target);
-            let doc_portable = format!(" [`{}`] for every CPU of the build target.", f.name);
             fns.push(quote! {
                 #[doc = #doc1]
                 #[doc = ""]
@@ -664,8 +670,7 @@ pub fn emit_module(
                 quote!(let _ = q;)
             };
             let call = if f.takes_v { quote!(q, v) } else { quote!(q) };
-            let portable = format_ident!("{}_portable", f.name);
-            let doc_portable = format!(" [`{}`] for every CPU of the build target.", f.name);
+            let (portable, doc_portable) = portable_of(f.name);
             if chunk {
                 // Chunks are calls of their own: one build for every CPU.
                 fns.push(quote! {

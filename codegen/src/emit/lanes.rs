@@ -514,11 +514,7 @@ fn lane_statements(
     let mut flushed = std::collections::HashSet::new();
     for (n, &id) in p.lets.iter().enumerate() {
         if flushed.contains(&id) {
-            if !lanes.member.contains_key(&id) {
-                continue;
-            }
-            e.emit_pair(lanes.member[&id].0, false)?;
-            continue;
+            continue; // its pair is computed and its stores are made
         }
         if let Some(&(k, _)) = lanes.member.get(&id) {
             e.emit_pair(k, false)?;
