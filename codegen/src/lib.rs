@@ -304,6 +304,9 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
     } else {
         &[VARIANT_LARGE]
     };
+    let var_pairs = lanes::mirrored_variables(model, &traced.vars, traced.floating);
+    let mirror = optimize::MirrorKeys::new(traced.arena.var_names.len(), &var_pairs);
+    let plain = optimize::MirrorKeys::new(traced.arena.var_names.len(), &[]);
     let mut programs: Vec<optimize::Program> = Vec::with_capacity(candidates.len());
     // Each candidate is optimized in its own copy of the traced arena, so that its rewrite
     // does not depend on the nodes other functions' rewrites created (they shift the ids that
@@ -315,20 +318,42 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
             programs.push(optimize::schedule(&traced.arena, &[]));
             continue;
         }
-        let mut best: Option<(expr::Arena, optimize::Program)> = None;
+        let mut best: Option<(expr::Arena, optimize::Program, usize)> = None;
         let n = if try_alternatives { cands.len() } else { 1 };
-        for r in &cands[..n] {
+        for (c, r) in cands[..n].iter().enumerate() {
             let mut arena = traced_arena.clone();
-            let p = optimize::optimize_with(&mut arena, r, CHECK_SEED, variants)
+            let p = optimize::optimize_with(&mut arena, r, CHECK_SEED, variants, &plain)
                 .map_err(Error::Emit)?;
             if best
                 .as_ref()
                 .is_none_or(|b| p.counts.total() < b.1.counts.total())
             {
-                best = Some((arena, p));
+                best = Some((arena, p, c));
             }
         }
-        if let Some((arena, p)) = best {
+        // The winner again with the mirror's ties broken alike (see `optimize::MirrorKeys`),
+        // kept when it emits fewer operations, a two-lane pair counting once.
+        if let Some((b_arena, b_p, c)) = &mut best
+            && !var_pairs.is_empty()
+        {
+            // (Functions long enough to be chunked are emitted without lanes.)
+            let emitted = |a: &expr::Arena, p: &optimize::Program| {
+                let pairs = if p.lets.len() <= emit::RELEASE_CHUNK_LIMIT {
+                    lanes::pair(a, p, &var_pairs).pairs.len()
+                } else {
+                    0
+                };
+                p.counts.total() - pairs
+            };
+            let mut arena = traced_arena.clone();
+            let p = optimize::optimize_with(&mut arena, &cands[*c], CHECK_SEED, variants, &mirror)
+                .map_err(Error::Emit)?;
+            if emitted(&arena, &p) < emitted(b_arena, b_p) {
+                *b_arena = arena;
+                *b_p = p;
+            }
+        }
+        if let Some((arena, p, _)) = best {
             let roots = traced.arena.import(&arena, &p.roots);
             let program = optimize::schedule(&traced.arena, &roots);
             if program.counts != p.counts {
@@ -346,7 +371,6 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
     if share_coriolis {
         programs[1] = programs[6].clone();
     }
-    let var_pairs = lanes::mirrored_variables(model, &traced.vars, traced.floating);
     let lanes: Vec<lanes::Lanes> = programs
         .iter()
         .map(|p| lanes::pair(&traced.arena, p, &var_pairs))

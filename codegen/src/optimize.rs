@@ -33,6 +33,147 @@ impl OpCounts {
     }
 }
 
+/// Mirror-blind keys of nodes, which break the rewrite's ties (see [`rewrite`]).
+///
+/// Mirrored subtrees ([`crate::lanes`]) are traced with the same operations on partner
+/// variables, but the arena numbers the two sides' nodes in different relative orders. Ties
+/// broken by id then factor a sum on one side differently from its mirror, which cannot be
+/// paired into one two-lane operation. A node's key is a hash of its structure in which a
+/// variable stands for its pair, a constant for its magnitude and a negation for its operand,
+/// so a node and its mirror have the same key, and ties break the same way on both sides.
+/// Without mirrored variables the key is the id (the plain order).
+#[derive(Clone, Debug)]
+pub struct MirrorKeys {
+    /// Per variable: the smaller index of its pair (itself when unpaired); empty for none.
+    canon: Vec<u32>,
+    /// Per variable: 1 left, 2 right, 0 unpaired.
+    var_side: Vec<u8>,
+    keys: Vec<u64>,
+    /// Per node: the largest paired index of its variables (+1; 0 for none), which keeps a
+    /// sorted sum in about the tracer's order (body by body).
+    last_var: Vec<u32>,
+    /// Per node: the sides its variables come from (bit 1 left, bit 2 right).
+    sides: Vec<u8>,
+}
+
+impl MirrorKeys {
+    /// Keys for `nvars` variables with the pairs `[left, right]` of
+    /// [`crate::lanes::mirrored_variables`].
+    pub fn new(nvars: usize, pairs: &[[u32; 2]]) -> Self {
+        let mut canon: Vec<u32> = Vec::new();
+        let mut var_side = Vec::new();
+        if !pairs.is_empty() {
+            canon = (0..nvars as u32).collect();
+            var_side = vec![0; nvars];
+            for &[l, r] in pairs {
+                let m = l.min(r);
+                for (k, side) in [(l, 1), (r, 2)] {
+                    if let (Some(c), Some(s)) =
+                        (canon.get_mut(k as usize), var_side.get_mut(k as usize))
+                    {
+                        *c = m;
+                        *s = side;
+                    }
+                }
+            }
+        }
+        MirrorKeys {
+            canon,
+            var_side,
+            keys: Vec::new(),
+            last_var: Vec::new(),
+            sides: Vec::new(),
+        }
+    }
+
+    /// Keys every node of `arena` not yet keyed (children come before their users).
+    fn extend(&mut self, arena: &Arena) {
+        if self.canon.is_empty() {
+            return;
+        }
+        let mix = |tag: u64, a: u64, b: u64| -> u64 {
+            // splitmix64's finalizer over the packed fields.
+            let mut z = tag
+                .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+                .wrapping_add(a.rotate_left(17))
+                ^ b.wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        while self.keys.len() < arena.len() {
+            let id = self.keys.len() as Id;
+            let var = |k: u32| u64::from(self.canon.get(k as usize).copied().unwrap_or(k));
+            let side = match arena.node(id) {
+                Node::Var(k) | Node::Sin(k) | Node::Cos(k) => {
+                    self.var_side.get(k as usize).copied().unwrap_or(0)
+                }
+                Node::Neg(a) => self.sides[a as usize],
+                Node::Add(a, b) | Node::Mul(a, b) => {
+                    self.sides[a as usize] | self.sides[b as usize]
+                }
+                Node::Const(_) => 0,
+            };
+            self.sides.push(side);
+            let last = match arena.node(id) {
+                Node::Var(k) | Node::Sin(k) | Node::Cos(k) => var(k) as u32 + 1,
+                Node::Neg(a) => self.last_var[a as usize],
+                Node::Add(a, b) | Node::Mul(a, b) => {
+                    self.last_var[a as usize].max(self.last_var[b as usize])
+                }
+                Node::Const(_) => 0,
+            };
+            self.last_var.push(last);
+            let key = match arena.node(id) {
+                Node::Const(_) => mix(1, arena.as_const(id).unwrap_or(0.0).abs().to_bits(), 0),
+                Node::Var(k) => mix(2, var(k), 0),
+                Node::Sin(k) => mix(3, var(k), 0),
+                Node::Cos(k) => mix(4, var(k), 0),
+                Node::Neg(a) => self.keys[a as usize],
+                Node::Add(a, b) | Node::Mul(a, b) => {
+                    let (x, y) = (self.keys[a as usize], self.keys[b as usize]);
+                    let tag = if matches!(arena.node(id), Node::Add(..)) {
+                        5
+                    } else {
+                        6
+                    };
+                    mix(tag, x.min(y), x.max(y))
+                }
+            };
+            self.keys.push(key);
+        }
+    }
+
+    /// The sort key of `id`: (last paired variable, mirror-blind key, id). Call
+    /// [`Self::extend`] first.
+    fn of(&self, id: Id) -> (u32, u64, Id) {
+        let i = id as usize;
+        match (self.last_var.get(i), self.keys.get(i)) {
+            (Some(&l), Some(&k)) => (l, k, id),
+            _ => (0, u64::from(id), id),
+        }
+    }
+
+    /// True when some variables are paired.
+    fn has_pairs(&self) -> bool {
+        !self.canon.is_empty()
+    }
+
+    /// The sides `id` is computed from: 0 neither, 1 left, 2 right, 3 both.
+    fn side(&self, id: Id) -> u8 {
+        self.sides.get(id as usize).copied().unwrap_or(3)
+    }
+
+    /// True when every one of `ids` is computed from one side's variables (and unpaired
+    /// ones): a sum that has a mirror. Sums over both sides keep their order.
+    fn one_sided(&self, ids: impl IntoIterator<Item = Id>) -> bool {
+        let all = ids.into_iter().fold(0u8, |m, id| {
+            m | self.sides.get(id as usize).copied().unwrap_or(3)
+        });
+        all == 1 || all == 2
+    }
+}
+
 /// A scheduled function: what to emit, in order.
 #[derive(Clone, Debug)]
 pub struct Program {
@@ -281,7 +422,13 @@ struct Term {
 /// the count of operations can only go down. Only exact algebraic identities are
 /// used (distributivity, associativity, commutativity): the result differs from the
 /// traced expression by floating-point rounding only.
-pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8, reuse: bool) -> Vec<Id> {
+pub fn rewrite(
+    arena: &mut Arena,
+    roots: &[Id],
+    split: u8,
+    reuse: bool,
+    mirror: &mut MirrorKeys,
+) -> Vec<Id> {
     let n = arena.len();
     let (live, uses) = liveness(arena, roots, false);
     // absorbed[c]: c is used once, by a parent that flattens it (sum into sum, product
@@ -329,10 +476,16 @@ pub fn rewrite(arena: &mut Arena, roots: &[Id], split: u8, reuse: bool) -> Vec<I
         expand_sum(
             arena, &absorbed, &new_id, split, id as Id, false, &mut terms,
         );
+        mirror.extend(arena);
+        let sided = mirror.one_sided(terms.iter().flat_map(|t| t.factors.iter().copied()));
         for t in &mut terms {
-            t.factors.sort_unstable();
+            if sided {
+                t.factors.sort_unstable_by_key(|&f| mirror.of(f));
+            } else {
+                t.factors.sort_unstable();
+            }
         }
-        new_id[id] = build_sum(arena, &avail, terms);
+        new_id[id] = build_sum(arena, &avail, mirror, terms);
     }
     roots.iter().map(|&r| new_id[r as usize]).collect()
 }
@@ -488,7 +641,7 @@ fn build_product(arena: &mut Arena, av: &Avail<'_>, factors: &[Id]) -> Id {
 const ONE_ID: Id = crate::expr::ONE;
 
 /// Greedy factoring of a sum of products: pull out the factor shared by most terms.
-fn build_sum(arena: &mut Arena, av: &Avail<'_>, terms: Vec<Term>) -> Id {
+fn build_sum(arena: &mut Arena, av: &Avail<'_>, mirror: &mut MirrorKeys, terms: Vec<Term>) -> Id {
     if terms.len() > 1 {
         let mut count: HashMap<Id, usize> = HashMap::new();
         for t in &terms {
@@ -500,11 +653,14 @@ fn build_sum(arena: &mut Arena, av: &Avail<'_>, terms: Vec<Term>) -> Id {
                 prev = Some(f);
             }
         }
-        // Most shared factor; ties broken by the smallest id (deterministic output).
+        // Most shared factor; ties broken by the smallest key in a sum that has a mirror (the
+        // same choice on both sides), else by the smallest id (deterministic output).
+        let sided = mirror.one_sided(terms.iter().flat_map(|t| t.factors.iter().copied()));
+        let key = |f: Id| if sided { mirror.of(f) } else { (0, 0, f) };
         let best = count
             .iter()
             .filter(|&(_, &c)| c >= 2)
-            .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+            .max_by(|a, b| a.1.cmp(b.1).then(key(*b.0).cmp(&key(*a.0))))
             .map(|(&f, _)| f);
         if let Some(x) = best {
             let (mut with, without): (Vec<Term>, Vec<Term>) =
@@ -514,12 +670,12 @@ fn build_sum(arena: &mut Arena, av: &Avail<'_>, terms: Vec<Term>) -> Id {
                     t.factors.remove(k);
                 }
             }
-            let inner = build_sum(arena, av, with);
+            let inner = build_sum(arena, av, mirror, with);
             let factored = arena.mul(x, inner);
             if without.is_empty() {
                 return factored;
             }
-            let rest = build_sum(arena, av, without);
+            let rest = build_sum(arena, av, mirror, without);
             return arena.add(factored, rest);
         }
     }
@@ -527,7 +683,50 @@ fn build_sum(arena: &mut Arena, av: &Avail<'_>, terms: Vec<Term>) -> Id {
         .iter()
         .map(|t| (build_product(arena, av, &t.factors), t.neg))
         .collect();
-    // Reuse sums of two terms that the function computes anyway (x + y built elsewhere).
+    mirror.extend(arena);
+    if mirror.one_sided(items.iter().map(|&(p, _)| p)) {
+        // A mirror's terms come in another order when the two sides' sums were flattened
+        // from differently grouped trees: summing in key order gives both the same chain.
+        items.sort_by_key(|&(p, _)| mirror.of(p));
+        // `c − x` and its mirror `x + c'` (c' = −c) are one value up to sign: summed with the
+        // first non-numeric term positive, both become `x + c'`, one node, which pairs.
+        if items
+            .iter()
+            .find(|&&(p, _)| arena.as_const(p).is_none())
+            .is_some_and(|&(_, neg)| neg)
+        {
+            for it in &mut items {
+                it.1 = !it.1;
+            }
+            let s = chain(arena, av, items);
+            return arena.neg(s);
+        }
+    } else if mirror.has_pairs() {
+        // A sum over both sides (a base entry) adds one side's terms and the other's
+        // separately, then the two: the two partial sums are mirrors, computed in one
+        // two-lane chain instead of one scalar addition per term.
+        let side = |p: Id| mirror.side(p);
+        let (left, rest): (Vec<_>, Vec<_>) = items.into_iter().partition(|&(p, _)| side(p) == 1);
+        let (right, mut rest): (Vec<_>, Vec<_>) =
+            rest.into_iter().partition(|&(p, _)| side(p) == 2);
+        if left.len() >= 2 && right.len() >= 2 {
+            for mut group in [left, right] {
+                group.sort_by_key(|&(p, _)| mirror.of(p));
+                let g = chain(arena, av, group);
+                rest.push((g, false));
+            }
+        } else {
+            rest.extend(left);
+            rest.extend(right);
+        }
+        items = rest;
+    }
+    chain(arena, av, items)
+}
+
+/// The signed sum of `items` in their order, reusing sums of two terms that the function
+/// computes anyway (x + y built elsewhere).
+fn chain(arena: &mut Arena, av: &Avail<'_>, mut items: Vec<(Id, bool)>) -> Id {
     if av.reuse && items.len() >= 3 && items.len() <= PAIR_SEARCH {
         while let Some((i, j, s)) = find_pair(arena, av, &items) {
             let neg = items[i].1 && items[j].1;
@@ -655,7 +854,8 @@ pub fn verify(
 /// repeated while it helps; the variant with
 /// the fewest operations is kept (the plain schedule of the traced outputs included).
 pub fn optimize(arena: &mut Arena, roots: &[Id], seed: u64) -> Result<Program, String> {
-    optimize_with(arena, roots, seed, &[0, 2])
+    let mirror = MirrorKeys::new(arena.var_names.len(), &[]);
+    optimize_with(arena, roots, seed, &[0, 2], &mirror)
 }
 
 /// Added to a `split` value of [`rewrite`] in [`optimize_with`]'s variants: every pass, not
@@ -670,6 +870,7 @@ pub fn optimize_with(
     roots: &[Id],
     seed: u64,
     variants: &[u8],
+    mirror: &MirrorKeys,
 ) -> Result<Program, String> {
     let mut best = schedule(arena, roots);
     let mut best_roots = roots.to_vec();
@@ -679,12 +880,13 @@ pub fn optimize_with(
     // shift the ids that break the factoring's ties.
     for &split in variants {
         let mut a = arena.clone();
+        let mut keys = mirror.clone();
         let mut cur = roots.to_vec();
         let mut cur_ops = usize::MAX;
         let mut found: Option<(Program, Vec<Id>)> = None;
         let (split, every) = (split % REUSE_EVERY_PASS, split >= REUSE_EVERY_PASS);
         for _ in 0..MAX_PASSES {
-            let next = rewrite(&mut a, &cur, split, every);
+            let next = rewrite(&mut a, &cur, split, every, &mut keys);
             let p = schedule(&a, &next);
             if p.counts.total() >= cur_ops {
                 break;
@@ -697,7 +899,7 @@ pub fn optimize_with(
             continue;
         };
         // One last pass that also reuses pairs the function already computes.
-        let next = rewrite(&mut a, &r, split, true);
+        let next = rewrite(&mut a, &r, split, true, &mut keys);
         let q = schedule(&a, &next);
         if q.counts.total() < p.counts.total() {
             p = q;
@@ -785,6 +987,37 @@ mod tests {
         assert_eq!(
             p.lets[0], shared,
             "column 1 first, starting with its shared value"
+        );
+    }
+
+    #[test]
+    fn mirror_keys_give_a_sum_and_its_mirror_one_shape() {
+        // A left sum and its mirror whose factors tie: the shared z is numbered between the
+        // two sides, so the smallest id picks y on the left and z on the right.
+        let mut a = Arena::new();
+        let v: Vec<Id> = ["xl", "yl", "wl", "z", "xr", "yr", "wr"]
+            .iter()
+            .map(|n| a.new_var(n))
+            .collect();
+        let (l1, l2, l3) = (a.mul(v[0], v[3]), a.mul(v[1], v[3]), a.mul(v[2], v[1]));
+        let (r1, r2, r3) = (a.mul(v[4], v[3]), a.mul(v[5], v[3]), a.mul(v[6], v[5]));
+        let left = a.sum([l1, l2, l3]);
+        let right = a.sum([r3, r1, r2]);
+        let pairs = [[0, 4], [1, 5], [2, 6]];
+        let paired = |a: &mut Arena, keys: &MirrorKeys| {
+            let p = optimize_with(a, &[left, right], 7, &[0, 2], keys).expect("verified");
+            let lanes = crate::lanes::pair(a, &p, &pairs);
+            let (l, r) = (lanes.member.get(&p.roots[0]), lanes.member.get(&p.roots[1]));
+            l.is_some() && l.map(|m| m.0) == r.map(|m| m.0)
+        };
+        let mut plain = a.clone();
+        assert!(
+            !paired(&mut plain, &MirrorKeys::new(7, &[])),
+            "ids alone order them apart"
+        );
+        assert!(
+            paired(&mut a, &MirrorKeys::new(7, &pairs)),
+            "the keys order them alike"
         );
     }
 
