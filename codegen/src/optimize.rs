@@ -154,16 +154,6 @@ impl MirrorKeys {
         }
     }
 
-    /// True when some variables are paired.
-    fn has_pairs(&self) -> bool {
-        !self.canon.is_empty()
-    }
-
-    /// The sides `id` is computed from: 0 neither, 1 left, 2 right, 3 both.
-    fn side(&self, id: Id) -> u8 {
-        self.sides.get(id as usize).copied().unwrap_or(3)
-    }
-
     /// True when every one of `ids` is computed from one side's variables (and unpaired
     /// ones): a sum that has a mirror. Sums over both sides keep their order.
     fn one_sided(&self, ids: impl IntoIterator<Item = Id>) -> bool {
@@ -701,25 +691,6 @@ fn build_sum(arena: &mut Arena, av: &Avail<'_>, mirror: &mut MirrorKeys, terms: 
             let s = chain(arena, av, items);
             return arena.neg(s);
         }
-    } else if mirror.has_pairs() {
-        // A sum over both sides (a base entry) adds one side's terms and the other's
-        // separately, then the two: the two partial sums are mirrors, computed in one
-        // two-lane chain instead of one scalar addition per term.
-        let side = |p: Id| mirror.side(p);
-        let (left, rest): (Vec<_>, Vec<_>) = items.into_iter().partition(|&(p, _)| side(p) == 1);
-        let (right, mut rest): (Vec<_>, Vec<_>) =
-            rest.into_iter().partition(|&(p, _)| side(p) == 2);
-        if left.len() >= 2 && right.len() >= 2 {
-            for mut group in [left, right] {
-                group.sort_by_key(|&(p, _)| mirror.of(p));
-                let g = chain(arena, av, group);
-                rest.push((g, false));
-            }
-        } else {
-            rest.extend(left);
-            rest.extend(right);
-        }
-        items = rest;
     }
     chain(arena, av, items)
 }
