@@ -336,14 +336,15 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
         if let Some((b_arena, b_p, c)) = &mut best
             && !var_pairs.is_empty()
         {
-            // (Functions long enough to be chunked are emitted without lanes.)
+            // Paired operations (not the leaf pairs of angles and velocities); functions long
+            // enough to be chunked are emitted without lanes.
             let emitted = |a: &expr::Arena, p: &optimize::Program| {
-                let pairs = if p.lets.len() <= emit::RELEASE_CHUNK_LIMIT {
-                    lanes::pair(a, p, &var_pairs).pairs.len()
+                let paired = if p.lets.len() <= emit::RELEASE_CHUNK_LIMIT {
+                    lanes::pair(a, p, &var_pairs).operands.len()
                 } else {
                     0
                 };
-                p.counts.total() - pairs
+                p.counts.total().saturating_sub(paired)
             };
             let mut arena = traced_arena.clone();
             let p = optimize::optimize_with(&mut arena, &cands[*c], CHECK_SEED, variants, &mirror)
