@@ -21,6 +21,9 @@ work="${COMPARE_WORK:-/tmp/aerobat-compare}"
 rm -rf "$work/base" "$work/models"
 mkdir -p "$work/base" "$work/models" "$work/crate/src"
 git -C "$root" archive "$rev" | tar -x -C "$work/base"
+# tar keeps the commit's times: an older revision than the last one compared would look
+# unchanged to Cargo, which would keep the previous base's build.
+find "$work/base" -type f -exec touch {} +
 # Same package names and versions would collide in one lockfile.
 sed -i '0,/^version = "0.1.0"/s//version = "0.0.0-base"/' "$work/base/Cargo.toml"
 cp "$root/models/aerobat.json" "$root/models/urdf_quadruped.json" "$work/models/"
