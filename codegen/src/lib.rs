@@ -197,6 +197,13 @@ pub const ALTERNATIVES_MAX_BODIES: usize = 16;
 /// `coriolis_matrix` the fused function's counts.
 pub const SHARED_CORIOLIS_MIN_BODIES: usize = 24;
 
+/// Fraction of a function's emitted operations that the mirror-keyed rewrite
+/// ([`optimize::MirrorKeys`]) must save to replace the plain one. Below it the change is within
+/// what the order and the placement of the code move (identical code measured up to 4 % apart
+/// in `generated/bench/compare.sh`), and Aerobat's fused M+C+G, 2.3 % fewer, came out 0.8 KB
+/// longer and no faster; its coriolis_matrix, 31 % fewer, runs 1.5× faster.
+pub const MIRROR_KEYS_MIN_GAIN: f64 = 0.05;
+
 /// The factoring variant of [`optimize::rewrite`] used alone above
 /// [`ALTERNATIVES_MAX_BODIES`] (on a 32-body chain it gives the same op count as trying both
 /// variants, in about 60 % of the time).
@@ -332,7 +339,8 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
             }
         }
         // The winner again with the mirror's ties broken alike (see `optimize::MirrorKeys`),
-        // kept when it emits fewer operations, a two-lane pair counting once.
+        // kept when it emits at least `MIRROR_KEYS_MIN_GAIN` fewer operations, a two-lane pair
+        // counting once.
         if let Some((b_arena, b_p, c)) = &mut best
             && !var_pairs.is_empty()
         {
@@ -349,7 +357,8 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
             let mut arena = traced_arena.clone();
             let p = optimize::optimize_with(&mut arena, &cands[*c], CHECK_SEED, variants, &mirror)
                 .map_err(Error::Emit)?;
-            if emitted(&arena, &p) < emitted(b_arena, b_p) {
+            let (new, old) = (emitted(&arena, &p), emitted(b_arena, b_p));
+            if new as f64 <= old as f64 * (1.0 - MIRROR_KEYS_MIN_GAIN) {
                 *b_arena = arena;
                 *b_p = p;
             }

@@ -45,6 +45,11 @@ debug = false
 
 [profile.release.package.codegen]
 opt-level = 3
+
+# As in the workspace (Cargo.toml), which builds \`generated\` incrementally: that splits it
+# into more codegen units, and the machine code differs from a plain release build's.
+[profile.release.package.generated]
+incremental = true
 TOML
 cp "$root/generated/bench/compare/main.rs" "$work/crate/src/main.rs"
 cd "$work/crate"
