@@ -286,7 +286,7 @@ pub fn schedule(arena: &Arena, roots: &[Id]) -> Program {
         .collect();
     p.counts.trig = p.trig_vars.len();
     let creation: Vec<usize> = p.roots.iter().map(|&r| r as usize).collect();
-    p.lets = demand_order(arena, &p, &creation);
+    p.lets = demand_order(arena, &p, &creation, &[]);
     p
 }
 
@@ -296,8 +296,15 @@ pub fn schedule(arena: &Arena, roots: &[Id]) -> Program {
 /// composite terms) are then used right after they are computed instead of waiting for the
 /// other matrices, which halves the values live at once in Aerobat's fused M + C + G (mean
 /// 121 → 55) and the spills that come with them. `outputs` holds one flag per output, true
-/// for an nv × nv matrix (roots row-major), false for a vector of nv.
-pub fn order_by_columns(arena: &Arena, p: &mut Program, outputs: &[bool], nv: usize) {
+/// for an nv × nv matrix (roots row-major), false for a vector of nv; `pairs` are the
+/// function's two-lane pairs ([`crate::lanes::Lanes::pairs`]), emitted member by member.
+pub fn order_by_columns(
+    arena: &Arena,
+    p: &mut Program,
+    outputs: &[bool],
+    nv: usize,
+    pairs: &[[Id; 2]],
+) {
     let mut keys = Vec::with_capacity(p.roots.len());
     for &matrix in outputs {
         if matrix {
@@ -309,7 +316,7 @@ pub fn order_by_columns(arena: &Arena, p: &mut Program, outputs: &[bool], nv: us
     if keys.len() != p.roots.len() {
         return;
     }
-    let lets = demand_order(arena, p, &keys);
+    let lets = demand_order(arena, p, &keys, pairs);
     // Vector functions traced by RNEA can prefer the tracer's order: keep the tighter one.
     if live_span(arena, p, &lets) < live_span(arena, p, &p.lets) {
         p.lets = lets;
@@ -348,8 +355,15 @@ fn live_span(arena: &Arena, p: &Program, lets: &[Id]) -> usize {
 /// order), the not yet emitted nodes it needs, each operand before its user (a depth-first
 /// post-order). A value is then computed just before its first use instead of where the tracer
 /// happened to create it, which shortens live ranges (fewer registers spilled) without changing
-/// any operation.
-fn demand_order(arena: &Arena, p: &Program, key: &[usize]) -> Vec<Id> {
+/// any operation. Two refinements, each measured side by side (`generated/bench/compare.sh`):
+/// - a member of one of `pairs` (two-lane pairs, [`crate::lanes`]) is followed by its partner,
+///   which the emitter computes in the same vector operation anyway, so their users come
+///   together too (the quadruped's chunked C and fused M+C+G 1.08–1.12× faster: values cross
+///   the chunk boundaries less);
+/// - a root's chain (the lets only it uses) is emitted as soon as the lets it shares with
+///   others are, where it ends their live ranges, instead of at its root's turn (Aerobat's
+///   fused M+C+G 1.02×, 0.3 KB shorter).
+fn demand_order(arena: &Arena, p: &Program, key: &[usize], pairs: &[[Id; 2]]) -> Vec<Id> {
     let n = arena.len();
     let mut is_let = vec![false; n];
     for &id in &p.lets {
@@ -359,40 +373,139 @@ fn demand_order(arena: &Arena, p: &Program, key: &[usize]) -> Vec<Id> {
         Node::Neg(y) if p.folded_neg[x as usize] => y,
         _ => x,
     };
+    let operands = |x: Id| -> [Option<Id>; 2] {
+        match arena.node(x) {
+            Node::Add(a, b) | Node::Mul(a, b) => [Some(through(a)), Some(through(b))],
+            Node::Neg(a) => [Some(a), None],
+            _ => [None, None],
+        }
+    };
     let mut done = vec![false; n];
     let mut out = Vec::with_capacity(p.lets.len());
+    let mut partner: HashMap<Id, Id> = HashMap::new();
+    for &[l, r] in pairs {
+        partner.insert(l, r);
+        partner.insert(r, l);
+    }
     let mut order: Vec<usize> = (0..p.roots.len()).collect();
     order.sort_by_key(|&k| (key[k], k));
-    for r in order.into_iter().map(|k| p.roots[k]) {
-        let r = through(r);
-        if !is_let[r as usize] || done[r as usize] {
-            continue;
-        }
+    let roots: Vec<Id> = order.iter().map(|&k| through(p.roots[k])).collect();
+    let eager = EagerRoots::new(&is_let, &roots, p.lets.iter().copied(), operands);
+    let mut pending = eager.pending.clone();
+    // Emits `r` with every let it still needs, then the chains this made ready.
+    let mut emit = |r: Id, done: &mut Vec<bool>, out: &mut Vec<Id>| {
+        let mut ready: Vec<usize> = Vec::new();
         let mut stack = vec![(r, false)];
-        while let Some((x, expanded)) = stack.pop() {
+        while let Some((x, expanded)) = stack
+            .pop()
+            .or_else(|| ready.pop().map(|k| (eager.roots[k], false)))
+        {
             if done[x as usize] {
                 continue;
             }
             if expanded {
                 done[x as usize] = true;
                 out.push(x);
+                // The partner next (its operands are the partners of x's: done, or next).
+                if let Some(&y) = partner.get(&x)
+                    && is_let[y as usize]
+                    && !done[y as usize]
+                {
+                    stack.push((y, false));
+                }
+                for &k in eager.waiting.get(&x).map(Vec::as_slice).unwrap_or(&[]) {
+                    pending[k] -= 1;
+                    if pending[k] == 0 {
+                        ready.push(k);
+                    }
+                }
                 continue;
             }
             stack.push((x, true));
-            let ops: [Option<Id>; 2] = match arena.node(x) {
-                Node::Add(a, b) | Node::Mul(a, b) => [Some(through(a)), Some(through(b))],
-                Node::Neg(a) => [Some(a), None],
-                _ => [None, None],
-            };
-            for o in ops.into_iter().flatten().rev() {
+            for o in operands(x).into_iter().flatten().rev() {
                 if is_let[o as usize] && !done[o as usize] {
                     stack.push((o, false));
                 }
             }
         }
+    };
+    for &r in &roots {
+        if is_let[r as usize] && !done[r as usize] {
+            emit(r, &mut done, &mut out);
+        }
     }
     debug_assert_eq!(out.len(), p.lets.len());
     out
+}
+
+/// The roots' chains for [`demand_order`]: each root with the lets only it uses, and the
+/// lets its chain shares with others, which must be emitted first.
+struct EagerRoots {
+    /// Distinct roots that are lets, in visiting order.
+    roots: Vec<Id>,
+    /// Per root: its shared inputs not yet emitted (initially all of them).
+    pending: Vec<usize>,
+    /// Per shared let: the roots whose chains read it.
+    waiting: HashMap<Id, Vec<usize>>,
+}
+
+impl EagerRoots {
+    fn new(
+        is_let: &[bool],
+        roots: &[Id],
+        lets: impl Iterator<Item = Id> + Clone,
+        operands: impl Fn(Id) -> [Option<Id>; 2],
+    ) -> Self {
+        let n = is_let.len();
+        // Uses of each let by lets and as a root.
+        let mut uses = vec![0u32; n];
+        for x in lets.clone() {
+            for o in operands(x).into_iter().flatten() {
+                uses[o as usize] += 1;
+            }
+        }
+        for &r in roots {
+            uses[r as usize] += 1;
+        }
+        let mut seen = vec![false; n];
+        let mut chain_roots = Vec::new();
+        let mut pending = Vec::new();
+        let mut waiting: HashMap<Id, Vec<usize>> = HashMap::new();
+        for &r in roots {
+            if !is_let[r as usize] || std::mem::replace(&mut seen[r as usize], true) {
+                continue;
+            }
+            let k = chain_roots.len();
+            chain_roots.push(r);
+            // The chain: r, then its operands used once (by the chain), recursively.
+            let mut inputs = Vec::new();
+            let mut stack = vec![r];
+            while let Some(x) = stack.pop() {
+                for o in operands(x).into_iter().flatten() {
+                    if !is_let[o as usize] {
+                        continue;
+                    }
+                    if uses[o as usize] == 1 && !seen[o as usize] {
+                        seen[o as usize] = true;
+                        stack.push(o);
+                    } else {
+                        inputs.push(o);
+                    }
+                }
+            }
+            inputs.sort_unstable();
+            inputs.dedup();
+            pending.push(inputs.len());
+            for i in inputs {
+                waiting.entry(i).or_default().push(k);
+            }
+        }
+        EagerRoots {
+            roots: chain_roots,
+            pending,
+            waiting,
+        }
+    }
 }
 
 /// One product term of a flattened sum: sign and factors (node ids, ascending).
@@ -938,7 +1051,7 @@ mod tests {
         let roots = [m00, m01, m01, m11, g0, g1];
         let mut p = schedule(&a, &roots);
         let before = p.lets.clone();
-        order_by_columns(&a, &mut p, &[true, false], 2);
+        order_by_columns(&a, &mut p, &[true, false], 2, &[]);
         let mut sorted = p.lets.clone();
         sorted.sort_unstable();
         let mut expected = before.clone();
@@ -955,10 +1068,10 @@ mod tests {
             }
         }
         assert!(live_span(&a, &p, &p.lets) <= live_span(&a, &p, &before));
-        assert_eq!(
-            p.lets[0], shared,
-            "column 1 first, starting with its shared value"
-        );
+        // The column keys (entry (i, j) at nv − max(i, j)) visit column 1 first, starting
+        // with its shared value.
+        let keys = [2, 1, 1, 1, 2, 1];
+        assert_eq!(demand_order(&a, &p, &keys, &[])[0], shared);
     }
 
     #[test]
@@ -990,6 +1103,31 @@ mod tests {
             paired(&mut a, &MirrorKeys::new(7, &pairs)),
             "the keys order them alike"
         );
+    }
+
+    #[test]
+    fn demand_order_emits_a_ready_chain_early_and_partners_together() {
+        let mut a = Arena::new();
+        let v: Vec<Id> = (0..8).map(|k| a.new_var(&format!("x{k}"))).collect();
+        let s = a.mul(v[0], v[1]);
+        let u = a.mul(s, v[2]);
+        let r0 = a.mul(u, v[3]);
+        let r1 = a.add(s, v[4]); // its only shared input, s, is ready once r0 is done
+        let q = a.mul(v[5], v[6]);
+        let r2 = a.mul(q, v[7]);
+        let p = schedule(&a, &[r0, r1, r2]);
+        let pos = |lets: &[Id], x: Id| lets.iter().position(|&y| y == x).expect("scheduled");
+        // Keys visit r0, then r2, then r1.
+        let lets = demand_order(&a, &p, &[0, 2, 1], &[]);
+        assert!(pos(&lets, r1) < pos(&lets, q), "r1's chain before r2's");
+        // A pair's partner follows its member.
+        let lets = demand_order(&a, &p, &[0, 2, 1], &[[u, q]]);
+        assert_eq!(pos(&lets, q), pos(&lets, u) + 1);
+        let mut sorted = lets.clone();
+        sorted.sort_unstable();
+        let mut expected = p.lets.clone();
+        expected.sort_unstable();
+        assert_eq!(sorted, expected, "a permutation of the same lets");
     }
 
     #[test]
