@@ -375,17 +375,18 @@ pub fn generate(model_as_written: &model::Model) -> Result<Generated, Error> {
             programs.push(program);
         }
     }
-    if share_coriolis {
-        programs[1] = programs[6].clone();
-    }
     // Pairing reads a program's lets as a set, so it comes before their order, which then
     // emits a pair's two members together.
-    let lanes: Vec<lanes::Lanes> = programs
+    let mut lanes: Vec<lanes::Lanes> = programs
         .iter()
         .map(|p| lanes::pair(&traced.arena, p, &var_pairs))
         .collect();
     for ((p, outputs), l) in programs.iter_mut().zip(OUTPUTS).zip(&lanes) {
         optimize::order_by_columns(&traced.arena, p, outputs, traced.nv, &l.pairs);
+    }
+    if share_coriolis {
+        programs[1] = programs[6].clone();
+        lanes[1] = lanes[6].clone();
     }
     let specs: Vec<emit::FunctionSpec<'_>> = FUNCTIONS
         .iter()
