@@ -48,6 +48,7 @@ pub struct MirrorKeys {
     canon: Vec<u32>,
     /// Per variable: 1 left, 2 right, 0 unpaired.
     var_side: Vec<u8>,
+    /// Per node: its mirror-blind hash.
     keys: Vec<u64>,
     /// Per node: the largest paired index of its variables (+1; 0 for none), which keeps a
     /// sorted sum in about the tracer's order (body by body).
@@ -305,14 +306,7 @@ pub fn order_by_columns(
     nv: usize,
     pairs: &[[Id; 2]],
 ) {
-    let mut keys = Vec::with_capacity(p.roots.len());
-    for &matrix in outputs {
-        if matrix {
-            keys.extend((0..nv * nv).map(|k| nv - (k / nv).max(k % nv)));
-        } else {
-            keys.extend((0..nv).map(|k| nv - k));
-        }
-    }
+    let keys = column_keys(outputs, nv);
     if keys.len() != p.roots.len() {
         return;
     }
@@ -321,6 +315,20 @@ pub fn order_by_columns(
     if live_span(arena, p, &lets) < live_span(arena, p, &p.lets) {
         p.lets = lets;
     }
+}
+
+/// The visiting key of every root of [`order_by_columns`]: entry (i, j) of a matrix at
+/// nv − max(i, j), entry k of a vector at nv − k (column by column from the last).
+fn column_keys(outputs: &[bool], nv: usize) -> Vec<usize> {
+    let mut keys = Vec::new();
+    for &matrix in outputs {
+        if matrix {
+            keys.extend((0..nv * nv).map(|k| nv - (k / nv).max(k % nv)));
+        } else {
+            keys.extend((0..nv).map(|k| nv - k));
+        }
+    }
+    keys
 }
 
 /// Σ over the lets of the distance from definition to last use, in `lets` order: the number
@@ -390,15 +398,21 @@ fn demand_order(arena: &Arena, p: &Program, key: &[usize], pairs: &[[Id; 2]]) ->
     let mut order: Vec<usize> = (0..p.roots.len()).collect();
     order.sort_by_key(|&k| (key[k], k));
     let roots: Vec<Id> = order.iter().map(|&k| through(p.roots[k])).collect();
-    let eager = EagerRoots::new(&is_let, &roots, p.lets.iter().copied(), operands);
-    let mut pending = eager.pending.clone();
-    // Emits `r` with every let it still needs, then the chains this made ready.
-    let mut emit = |r: Id, done: &mut Vec<bool>, out: &mut Vec<Id>| {
+    let EagerRoots {
+        roots: chains,
+        mut pending,
+        waiting,
+    } = EagerRoots::new(&is_let, &roots, p.lets.iter().copied(), operands);
+    for &r in &roots {
+        if !is_let[r as usize] || done[r as usize] {
+            continue;
+        }
+        // `r` with every let it still needs, then the chains this made ready.
         let mut ready: Vec<usize> = Vec::new();
         let mut stack = vec![(r, false)];
         while let Some((x, expanded)) = stack
             .pop()
-            .or_else(|| ready.pop().map(|k| (eager.roots[k], false)))
+            .or_else(|| ready.pop().map(|k| (chains[k], false)))
         {
             if done[x as usize] {
                 continue;
@@ -413,7 +427,7 @@ fn demand_order(arena: &Arena, p: &Program, key: &[usize], pairs: &[[Id; 2]]) ->
                 {
                     stack.push((y, false));
                 }
-                for &k in eager.waiting.get(&x).map(Vec::as_slice).unwrap_or(&[]) {
+                for &k in waiting.get(&x).map(Vec::as_slice).unwrap_or(&[]) {
                     pending[k] -= 1;
                     if pending[k] == 0 {
                         ready.push(k);
@@ -427,11 +441,6 @@ fn demand_order(arena: &Arena, p: &Program, key: &[usize], pairs: &[[Id; 2]]) ->
                     stack.push((o, false));
                 }
             }
-        }
-    };
-    for &r in &roots {
-        if is_let[r as usize] && !done[r as usize] {
-            emit(r, &mut done, &mut out);
         }
     }
     debug_assert_eq!(out.len(), p.lets.len());
@@ -453,13 +462,13 @@ impl EagerRoots {
     fn new(
         is_let: &[bool],
         roots: &[Id],
-        lets: impl Iterator<Item = Id> + Clone,
+        lets: impl Iterator<Item = Id>,
         operands: impl Fn(Id) -> [Option<Id>; 2],
     ) -> Self {
         let n = is_let.len();
         // Uses of each let by lets and as a root.
         let mut uses = vec![0u32; n];
-        for x in lets.clone() {
+        for x in lets {
             for o in operands(x).into_iter().flatten() {
                 uses[o as usize] += 1;
             }
@@ -1068,9 +1077,9 @@ mod tests {
             }
         }
         assert!(live_span(&a, &p, &p.lets) <= live_span(&a, &p, &before));
-        // The column keys (entry (i, j) at nv − max(i, j)) visit column 1 first, starting
-        // with its shared value.
-        let keys = [2, 1, 1, 1, 2, 1];
+        // The column order visits column 1 first, starting with its shared value (the eager
+        // chains make the tracer's order as tight here, so `order_by_columns` may keep that).
+        let keys = column_keys(&[true, false], 2);
         assert_eq!(demand_order(&a, &p, &keys, &[])[0], shared);
     }
 
